@@ -1,0 +1,32 @@
+"""Simulator backends. Each one turns a ScenarioSpec + seed into a stream of World snapshots."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+from simbench.control import Control
+from simbench.scenario import ScenarioSpec
+from simbench.world import World
+
+
+class Backend(Protocol):
+    """A simulator wrapped to produce Worlds. The ego is moved by the harness's bicycle model."""
+
+    def reset(self, seed: int) -> World: ...
+
+    def step(self, control: Control) -> World: ...
+
+    def close(self) -> None: ...
+
+
+def make_backend(spec: ScenarioSpec) -> Backend:
+    """The backend named by the spec; imported lazily so SUMO is only loaded when used."""
+    if spec.backend == "highway":
+        from simbench.backends.highway import HighwayBackend
+
+        return HighwayBackend(spec)
+    if spec.backend == "sumo":
+        from simbench.backends.sumo import SumoBackend
+
+        return SumoBackend(spec)
+    raise ValueError(f"unknown backend {spec.backend!r}")

@@ -1,0 +1,290 @@
+"""highway-env backend: highway-env builds the road and drives the traffic; we drive the ego.
+
+We never call ``env.step``: its observation (pandas) and rewards are slow and, for
+merge/roundabout, broken with continuous actions.  Instead the env's ``road`` is
+stepped directly after the ego's state is set by the harness's bicycle model.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+import numpy as np
+from highway_env.envs.highway_env import HighwayEnv
+from highway_env.envs.intersection_env import IntersectionEnv
+from highway_env.envs.merge_env import MergeGenericEnv
+from highway_env.envs.roundabout_env import RoundaboutEnv
+from highway_env.road.lane import AbstractLane, StraightLane
+from highway_env.vehicle.behavior import IDMVehicle
+from highway_env.vehicle.kinematics import Vehicle
+from highway_env.vehicle.objects import Obstacle
+
+from simbench.control import Control, bicycle_step
+from simbench.geometry import wrap_angle
+from simbench.scenario import ScenarioSpec
+from simbench.world import AgentKind, Agents, Command, EgoState, LaneMap, LaneType, Route, Signal, World
+
+
+class _HarnessScene:
+    """Mixin: skip highway-env's reward/info on reset (merge and roundabout crash there with
+    continuous actions, and we score episodes ourselves)."""
+
+    def _info(self, obs: Any, action: Any = None) -> dict:
+        return {}
+
+    def _reward(self, action: Any) -> float:
+        return 0.0
+
+
+class HighwayScene(_HarnessScene, HighwayEnv):
+    pass
+
+
+class RoundaboutScene(_HarnessScene, RoundaboutEnv):
+    pass
+
+
+class IntersectionScene(_HarnessScene, IntersectionEnv):
+    pass
+
+
+class RampMergeEnv(_HarnessScene, MergeGenericEnv):
+    """highway-env's merge with a stream of ramp vehicles instead of a single one."""
+
+    def _make_vehicles(self) -> None:
+        super()._make_vehicles()
+        count = int(self.config.get("ramp_vehicles", 1))
+        spacing = float(self.config.get("ramp_spacing", 25.0))
+        ramp = self.road.network.get_lane(("j", "k", 0))
+        ego_longitudinal = self.vehicle.position[0]
+        for i in range(1, count):  # the parent spawned the first one
+            longitudinal = ego_longitudinal + 30.0 - i * spacing + self.np_random.uniform(-3.0, 3.0)
+            if longitudinal < 0:
+                break
+            vehicle = IDMVehicle(self.road, ramp.position(longitudinal, 0.0), speed=18.0 + self.np_random.uniform(-2, 2))
+            vehicle.target_speed = 28.0 + self.np_random.uniform(-2, 2)
+            self.road.vehicles.append(vehicle)
+
+
+SCENES: dict[str, type] = {
+    "highway": HighwayScene,
+    "merge": RampMergeEnv,
+    "roundabout": RoundaboutScene,
+    "intersection": IntersectionScene,
+}
+# Ego enters from o0 heading -y; in our right-handed frame o3 is a left turn.
+INTERSECTION_DESTINATIONS = {"left": "o3", "straight": "o2", "right": "o1"}
+ROUNDABOUT_RING = {"se", "ex", "ee", "nx", "ne", "wx", "we", "sx"}
+MAX_LANE_LENGTH = 3000.0  # long highway-env lanes (10 km) are cut to a window around the ego
+
+# intersection-v0 overwrites these IDM class attributes on reset; restore them before every
+# reset so an episode does not depend on which scenarios ran before it in the same process.
+_IDM_CLASS_DEFAULTS = {
+    name: getattr(IDMVehicle, name) for name in ("DISTANCE_WANTED", "COMFORT_ACC_MAX", "COMFORT_ACC_MIN", "TIME_WANTED")
+}
+
+
+class HarnessEgo(Vehicle):
+    """A highway-env vehicle whose state the harness sets; it never moves by itself."""
+
+    def step(self, dt: float) -> None:
+        self.on_state_update()
+
+    def act(self, action: Any = None) -> None:
+        pass
+
+
+def _lane_type(scene: str, index: tuple[str, str, int], lane: AbstractLane) -> LaneType:
+    start, end, _ = index
+    if scene == "intersection" and start.startswith("ir"):
+        return LaneType.JUNCTION
+    if scene == "roundabout" and start in ROUNDABOUT_RING and end in ROUNDABOUT_RING:
+        return LaneType.JUNCTION
+    if lane.forbidden:
+        return LaneType.RAMP
+    return LaneType.ROAD
+
+
+def _sample_lane(lane: AbstractLane, s_min: float, s_max: float) -> np.ndarray:
+    spacing = 20.0 if isinstance(lane, StraightLane) and type(lane) is StraightLane else 1.5
+    stations = np.append(np.arange(s_min, s_max, spacing), s_max)
+    return np.array([lane.position(s, 0.0) for s in stations])
+
+
+class HighwayBackend:
+    def __init__(self, spec: ScenarioSpec) -> None:
+        if spec.map not in SCENES:
+            raise ValueError(f"highway backend has no map {spec.map!r}; choose from {', '.join(SCENES)}")
+        self.spec = spec
+        config: dict[str, Any] = {
+            "simulation_frequency": int(round(spec.physics_hz)),
+            "policy_frequency": int(round(spec.physics_hz)),
+            "duration": spec.duration_s,
+            "action": {"type": "ContinuousAction"},
+            "offscreen_rendering": True,
+        }
+        config.update(spec.road)
+        config.update(spec.traffic)
+        self._base_config = config
+        self.env = SCENES[spec.map](config=dict(config))
+        self._ids: dict[int, int] = {}
+        self._id_counter = itertools.count()
+
+    # -- episode -----------------------------------------------------------------------------
+    def reset(self, seed: int) -> World:
+        for name, value in _IDM_CLASS_DEFAULTS.items():
+            setattr(IDMVehicle, name, value)
+        rng = np.random.default_rng(seed)
+        command = self.spec.command
+        if command == "random":
+            command = ("left", "straight", "right")[int(rng.integers(3))]
+        if self.spec.map == "intersection":
+            self.env.configure({"destination": INTERSECTION_DESTINATIONS.get(command, "o2")})
+        self.env.reset(seed=int(seed))
+        self.road = self.env.unwrapped.road
+        self.t = 0.0
+        self.step_index = 0
+        self._ids = {}
+        self._id_counter = itertools.count()
+        self._install_ego()
+        self.lanes, self._lane_keys = self._build_lane_map()
+        self.route = self._build_route(command)
+        self.signals = np.full(len(self.lanes), Signal.NONE, dtype=np.int8)
+        return self._world()
+
+    def _install_ego(self) -> None:
+        old = self.env.unwrapped.vehicle
+        speed = self.spec.ego_speed if self.spec.ego_speed is not None else old.speed
+        ego = HarnessEgo(self.road, old.position.copy(), old.heading, speed)
+        self.road.vehicles[self.road.vehicles.index(old)] = ego
+        env = self.env.unwrapped
+        env.vehicle = ego
+        if getattr(env, "controlled_vehicles", None):
+            env.controlled_vehicles = [ego]
+        ego.on_state_update()
+        self.ego_vehicle = ego
+        self.ego = EgoState(float(ego.position[0]), float(ego.position[1]), float(ego.heading), float(speed),
+                            length=ego.LENGTH, width=ego.WIDTH)
+
+    def _build_lane_map(self) -> tuple[LaneMap, list[tuple[str, str, int]]]:
+        keys, lines, widths, types, limits = [], [], [], [], []
+        ego_s = self.ego.x
+        window = (ego_s - 150.0, ego_s + self.spec.speed_range[1] * self.spec.duration_s + 200.0)
+        for start, ends in self.road.network.graph.items():
+            for end, lanes in ends.items():
+                for index, lane in enumerate(lanes):
+                    s_min, s_max = 0.0, lane.length
+                    if lane.length > MAX_LANE_LENGTH:  # straight highway lanes: keep the part we can reach
+                        s_min = max(0.0, window[0] - lane.position(0, 0)[0])
+                        s_max = min(lane.length, window[1] - lane.position(0, 0)[0])
+                    keys.append((start, end, index))
+                    lines.append(_sample_lane(lane, s_min, s_max))
+                    widths.append(lane.width_at(0.0))
+                    types.append(_lane_type(self.spec.map, (start, end, index), lane))
+                    limits.append(lane.speed_limit or self.spec.speed_range[1])
+        ends_xy = np.array([line[-1] for line in lines])
+        starts_xy = np.array([line[0] for line in lines])
+        headings_end = np.array([np.arctan2(*(line[-1] - line[-2])[::-1]) for line in lines])
+        headings_start = np.array([np.arctan2(*(line[1] - line[0])[::-1]) for line in lines])
+        successors = []
+        for i in range(len(lines)):
+            close = np.linalg.norm(starts_xy - ends_xy[i], axis=-1) < 1.0
+            aligned = np.abs(wrap_angle(headings_start - headings_end[i])) < np.pi / 3
+            successors.append(tuple(int(j) for j in np.nonzero(close & aligned)[0] if j != i))
+        lane_map = LaneMap(
+            ids=tuple(f"{a}->{b}#{k}" for a, b, k in keys),
+            centerlines=tuple(lines),
+            widths=np.array(widths, dtype=float),
+            types=np.array(types, dtype=np.int8),
+            speed_limits=np.array(limits, dtype=float),
+            successors=tuple(successors),
+        )
+        return lane_map, keys
+
+    def _build_route(self, command: str) -> Route:
+        """The ego's lane and the chain of lanes it must follow to its destination."""
+        network = self.road.network
+        start_key = self.ego_vehicle.lane_index
+        route_keys = [start_key]
+        if self.spec.map == "intersection":
+            nodes = network.shortest_path(start_key[1], INTERSECTION_DESTINATIONS.get(command, "o2"))
+        elif self.spec.map == "roundabout":
+            nodes = network.shortest_path(start_key[1], "nxs")
+        else:
+            nodes = []
+        current = start_key
+        for next_node in nodes[1:]:
+            current = self._nearest_next_lane(current, (current[1], next_node))
+            route_keys.append(current)
+        lanes = [self._lane_keys.index(key) for key in route_keys]
+        if not nodes:  # straight roads: follow lane successors to the end of the map
+            while True:
+                succ = [j for j in self.lanes.successors[lanes[-1]] if self.lanes.types[j] != LaneType.RAMP]
+                if not succ or succ[0] in lanes:
+                    break
+                lanes.append(succ[0])
+        route = Route.from_lanes(self.lanes, tuple(lanes), Command.STRAIGHT)
+        turn = wrap_angle(np.arctan2(*np.diff(route.centerline[-2:], axis=0)[0][::-1]) - self.ego.heading)
+        cmd = Command.LEFT if turn > np.pi / 4 else Command.RIGHT if turn < -np.pi / 4 else Command.STRAIGHT
+        return Route(route.lanes, route.centerline, cmd)
+
+    def _nearest_next_lane(self, current: tuple[str, str, int], road: tuple[str, str]) -> tuple[str, str, int]:
+        network = self.road.network
+        end_point = network.get_lane(current).position(network.get_lane(current).length, 0)
+        candidates = network.graph[road[0]][road[1]]
+        distances = [np.linalg.norm(lane.position(0, 0) - end_point) for lane in candidates]
+        return (road[0], road[1], int(np.argmin(distances)))
+
+    # -- stepping ----------------------------------------------------------------------------
+    def step(self, control: Control) -> World:
+        dt = self.spec.dt
+        self.ego = bicycle_step(self.ego, control, dt)
+        ego = self.ego_vehicle
+        ego.position = np.array([self.ego.x, self.ego.y])
+        ego.heading = self.ego.heading
+        ego.speed = self.ego.speed
+        ego.action = {"steering": self.ego.steer, "acceleration": self.ego.accel}
+        ego.crashed = False
+        self.road.act()
+        self.road.step(dt)
+        ego.crashed = False  # collisions are the scorer's business, not highway-env's
+        self.t += dt
+        self.step_index += 1
+        if self.spec.map == "intersection" and self.step_index % int(round(self.spec.physics_hz)) == 0:
+            env = self.env.unwrapped
+            env._clear_vehicles()
+            env._spawn_vehicle(spawn_probability=env.config["spawn_probability"])
+        return self._world()
+
+    def _agent_id(self, obj: object) -> int:
+        key = id(obj)
+        if key not in self._ids:
+            self._ids[key] = next(self._id_counter)
+        return self._ids[key]
+
+    def _world(self) -> World:
+        others = [v for v in self.road.vehicles if v is not self.ego_vehicle] + list(self.road.objects)
+        n = len(others)
+        if n:
+            xy = np.array([v.position for v in others], dtype=float)
+            heading = np.array([v.heading for v in others], dtype=float)
+            speed = np.array([0.0 if isinstance(v, Obstacle) else v.speed for v in others], dtype=float)
+            agents = Agents(
+                ids=np.array([self._agent_id(v) for v in others], dtype=np.int64),
+                xy=xy,
+                heading=heading,
+                velocity=np.stack([speed * np.cos(heading), speed * np.sin(heading)], axis=-1),
+                length=np.array([v.LENGTH for v in others], dtype=float),
+                width=np.array([v.WIDTH for v in others], dtype=float),
+                kind=np.array([AgentKind.STATIC if isinstance(v, Obstacle) else AgentKind.VEHICLE for v in others], np.int8),
+            )
+        else:
+            agents = Agents.empty()
+        return World(
+            t=self.t, step=self.step_index, ego=self.ego, agents=agents, lanes=self.lanes, route=self.route,
+            signals=self.signals, speed_range=self.spec.speed_range,
+        )
+
+    def close(self) -> None:
+        self.env.close()

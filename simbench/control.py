@@ -1,0 +1,144 @@
+"""Plans, controls, the ego's kinematic bicycle model and the trajectory tracker."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from simbench.geometry import interpolate_polyline, polyline_arclength, project_on_polyline, to_world, wrap_angle
+from simbench.world import EgoState
+
+PLAN_STEPS = 8
+PLAN_DT = 0.5  # seconds between plan poses: 8 x 0.5 s = a 4 s horizon
+
+
+@dataclass(frozen=True)
+class Control:
+    """Low-level command applied for one physics step."""
+
+    accel: float  # m/s^2
+    steer: float  # front-wheel angle, rad, left positive
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A planned trajectory: 8 poses (x, y, heading) at 0.5 s in the ego frame at planning time.
+
+    Multi-modal planners may also return every mode and its score (used by the
+    renderer and by the trace, never by the tracker).
+    """
+
+    poses: np.ndarray  # [8, 3]
+    modes: np.ndarray | None = None  # [M, 8, 3]
+    mode_scores: np.ndarray | None = None  # [M]
+
+    def validate(self) -> None:
+        """Raise ValueError for a plan the tracker cannot follow."""
+        poses = np.asarray(self.poses)
+        if poses.shape != (PLAN_STEPS, 3):
+            raise ValueError(f"plan poses must have shape ({PLAN_STEPS}, 3), got {poses.shape}")
+        if not np.all(np.isfinite(poses)):
+            raise ValueError("plan contains NaN or inf")
+        if np.abs(poses[:, :2]).max() > 500.0:
+            raise ValueError("plan poses are more than 500 m from the ego")
+
+
+@dataclass(frozen=True)
+class VehicleLimits:
+    wheelbase: float = 2.9
+    max_accel: float = 3.0
+    max_decel: float = 8.0
+    max_steer: float = 0.6
+    max_steer_rate: float = 0.6  # rad/s
+    max_jerk: float = 4.0  # m/s^3, applied by the tracker to keep the ride comfortable
+
+
+def bicycle_step(ego: EgoState, control: Control, dt: float, limits: VehicleLimits = VehicleLimits()) -> EgoState:
+    """Advance the kinematic bicycle model (centre-of-box reference, rear axle at the box centre offset)."""
+    accel = float(np.clip(control.accel, -limits.max_decel, limits.max_accel))
+    steer = float(np.clip(control.steer, -limits.max_steer, limits.max_steer))
+    max_dsteer = limits.max_steer_rate * dt
+    steer = float(np.clip(steer, ego.steer - max_dsteer, ego.steer + max_dsteer))
+    beta = np.arctan(0.5 * np.tan(steer))
+    speed = max(0.0, ego.speed + accel * dt)
+    mean_speed = 0.5 * (ego.speed + speed)
+    yaw_rate = mean_speed * np.sin(beta) / (0.5 * limits.wheelbase)
+    heading = ego.heading + yaw_rate * dt
+    mid_heading = ego.heading + 0.5 * yaw_rate * dt + beta
+    x = ego.x + mean_speed * np.cos(mid_heading) * dt
+    y = ego.y + mean_speed * np.sin(mid_heading) * dt
+    return EgoState(
+        x=float(x),
+        y=float(y),
+        heading=float(wrap_angle(heading)),
+        speed=float(speed),
+        accel=(speed - ego.speed) / dt,
+        yaw_rate=float(yaw_rate),
+        steer=steer,
+        length=ego.length,
+        width=ego.width,
+    )
+
+
+class Tracker:
+    """Turns the latest plan into (accel, steer) at every physics step.
+
+    Longitudinal: the speed the plan asks for half a second ahead, tracked with a
+    P-controller plus the plan's own acceleration, jerk-limited.  Lateral: pure
+    pursuit on the plan's path, with a speed-dependent look-ahead.
+    """
+
+    def __init__(self, dt: float, limits: VehicleLimits = VehicleLimits()) -> None:
+        self.dt = dt
+        self.limits = limits
+        self._path: np.ndarray | None = None
+        self._times: np.ndarray | None = None
+        self._stations: np.ndarray | None = None
+        self._t0 = 0.0
+        self._last_accel = 0.0
+
+    def set_plan(self, plan: Plan, ego: EgoState, t: float) -> None:
+        poses_world = to_world(plan.poses[:, :2], ego.xy, ego.heading)
+        path = np.concatenate([ego.xy[None], poses_world])
+        self._path = path
+        self._times = np.arange(PLAN_STEPS + 1) * PLAN_DT
+        self._stations = polyline_arclength(path)
+        self._t0 = t
+
+    def reset(self) -> None:
+        self._path = None
+        self._last_accel = 0.0
+
+    def _speed_at(self, tau: np.ndarray) -> np.ndarray:
+        """Speed profile implied by the plan's stations, at times tau after planning."""
+        seg_speed = np.diff(self._stations) / PLAN_DT
+        mids = self._times[:-1] + 0.5 * PLAN_DT
+        return np.interp(tau, mids, seg_speed)
+
+    def control(self, ego: EgoState, t: float) -> Control:
+        if self._path is None:
+            return Control(0.0, 0.0)
+        tau = t - self._t0
+        target_speed = float(self._speed_at(np.array([tau + 0.5]))[0])
+        plan_accel = float((self._speed_at(np.array([tau + 0.75])) - self._speed_at(np.array([tau + 0.25])))[0] / 0.5)
+        accel = plan_accel + 1.0 * (target_speed - ego.speed)
+        if target_speed < 0.3 and ego.speed < 0.5:
+            accel = min(accel, -ego.speed / self.dt)  # come to a clean stop
+        max_change = self.limits.max_jerk * self.dt
+        accel = float(np.clip(accel, self._last_accel - max_change, self._last_accel + max_change))
+        accel = float(np.clip(accel, -self.limits.max_decel, self.limits.max_accel))
+        self._last_accel = accel
+        return Control(accel, self._pure_pursuit(ego))
+
+    def _pure_pursuit(self, ego: EgoState) -> float:
+        rear_axle = ego.xy - 0.5 * self.limits.wheelbase * np.array([np.cos(ego.heading), np.sin(ego.heading)])
+        lookahead = float(np.clip(0.6 * ego.speed, 4.0, 25.0))
+        if self._stations[-1] < 0.5:  # a plan to stand still: keep the wheels straight
+            return 0.0
+        station = float(project_on_polyline(rear_axle[None], self._path)[0][0])
+        goal, _ = interpolate_polyline(self._path, np.array([station + lookahead]))
+        delta = goal[0] - rear_axle
+        alpha = wrap_angle(np.arctan2(delta[1], delta[0]) - ego.heading)
+        ld = max(np.linalg.norm(delta), 1e-3)
+        return float(np.arctan2(2.0 * self.limits.wheelbase * np.sin(alpha), ld))

@@ -1,0 +1,209 @@
+"""The backend-neutral world snapshot that every other part of simbench reads.
+
+Backends produce a :class:`World` after each physics step; observations, the
+tracker, the scorer and the renderer consume only this type.  The static road
+(:class:`LaneMap`) is built once per episode and shared by all snapshots.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+
+from simbench.geometry import box_corners, polyline_arclength, project_on_polyline, resample_polyline
+
+
+class LaneType(IntEnum):
+    """Road element a lane belongs to; an embedding index for the teacher's lane encoder."""
+
+    ROAD = 0
+    JUNCTION = 1  # inside an intersection or roundabout connector
+    RAMP = 2  # on/off-ramp or acceleration lane
+
+
+class AgentKind(IntEnum):
+    VEHICLE = 0
+    PEDESTRIAN = 1
+    STATIC = 2
+
+
+class Signal(IntEnum):
+    """Traffic-light state controlling the end (stop line) of a lane."""
+
+    NONE = -1
+    GREEN = 0
+    YELLOW = 1
+    RED = 2
+
+
+class Command(IntEnum):
+    """Navigation command given to planners, as in nuScenes / DistillDrive."""
+
+    LEFT = 0
+    STRAIGHT = 1
+    RIGHT = 2
+
+
+@dataclass(frozen=True)
+class LaneMap:
+    """Static lane geometry of an episode: centre polylines with widths and links.
+
+    The drivable area is the union over lanes of, per centreline segment, the
+    rectangle of the lane's width, plus a disc at every interior vertex so curved
+    lanes have no gaps on the outside of a bend.
+    """
+
+    ids: tuple[str, ...]
+    centerlines: tuple[np.ndarray, ...]  # each [P, 2], metres
+    widths: np.ndarray  # [L]
+    types: np.ndarray  # [L] LaneType
+    speed_limits: np.ndarray  # [L] m/s
+    successors: tuple[tuple[int, ...], ...]
+    predecessors: tuple[tuple[int, ...], ...] = field(init=False)
+    # Flattened segments for vectorised point queries.
+    seg_start: np.ndarray = field(init=False, repr=False)
+    seg_dir: np.ndarray = field(init=False, repr=False)
+    seg_len: np.ndarray = field(init=False, repr=False)
+    seg_lane: np.ndarray = field(init=False, repr=False)
+    vertices: np.ndarray = field(init=False, repr=False)
+    vertex_lane: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        preds: list[list[int]] = [[] for _ in self.ids]
+        for lane, succs in enumerate(self.successors):
+            for succ in succs:
+                preds[succ].append(lane)
+        starts, dirs, lens, seg_lane, verts, vert_lane = [], [], [], [], [], []
+        for lane, line in enumerate(self.centerlines):
+            delta = np.diff(line, axis=0)
+            length = np.linalg.norm(delta, axis=-1)
+            keep = length > 1e-6
+            starts.append(line[:-1][keep])
+            dirs.append(delta[keep] / length[keep, None])
+            lens.append(length[keep])
+            seg_lane.append(np.full(keep.sum(), lane))
+            verts.append(line[1:-1])
+            vert_lane.append(np.full(len(line) - 2, lane))
+        object.__setattr__(self, "predecessors", tuple(tuple(p) for p in preds))
+        for name, parts in [("seg_start", starts), ("seg_dir", dirs), ("vertices", verts)]:
+            object.__setattr__(self, name, np.concatenate(parts).reshape(-1, 2))
+        object.__setattr__(self, "seg_len", np.concatenate(lens))
+        object.__setattr__(self, "seg_lane", np.concatenate(seg_lane).astype(np.int64))
+        object.__setattr__(self, "vertex_lane", np.concatenate(vert_lane).astype(np.int64))
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def lane_membership(self, points: np.ndarray) -> np.ndarray:
+        """Boolean [N, L]: which lanes contain each point [N, 2]."""
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        rel = points[:, None, :] - self.seg_start[None]
+        along = np.einsum("nsd,sd->ns", rel, self.seg_dir)
+        across = rel[..., 0] * self.seg_dir[:, 1] - rel[..., 1] * self.seg_dir[:, 0]
+        half_width = 0.5 * self.widths[self.seg_lane]
+        in_segment = (along >= 0) & (along <= self.seg_len) & (np.abs(across) <= half_width)
+        member = np.zeros((len(points), len(self)), dtype=bool)
+        rows, segs = np.nonzero(in_segment)
+        member[rows, self.seg_lane[segs]] = True
+        if len(self.vertices):
+            vert_dist = np.linalg.norm(points[:, None, :] - self.vertices[None], axis=-1)
+            rows, verts = np.nonzero(vert_dist <= 0.5 * self.widths[self.vertex_lane])
+            member[rows, self.vertex_lane[verts]] = True
+        return member
+
+    def on_drivable_area(self, points: np.ndarray) -> np.ndarray:
+        """Boolean [N]: whether each point lies on any lane."""
+        return self.lane_membership(points).any(axis=1)
+
+    def connected(self, lane: int) -> set[int]:
+        """A lane with its direct successors and predecessors (one continuous lane)."""
+        return {lane, *self.successors[lane], *self.predecessors[lane]}
+
+
+@dataclass(frozen=True)
+class Route:
+    """The ego's intended path: lane indices in driving order and their joined centreline."""
+
+    lanes: tuple[int, ...]
+    centerline: np.ndarray  # [P, 2]
+    command: Command
+    arclength: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "arclength", polyline_arclength(self.centerline))
+
+    @classmethod
+    def from_lanes(cls, lane_map: LaneMap, lanes: tuple[int, ...], command: Command, spacing: float = 2.0) -> Route:
+        points = np.concatenate([lane_map.centerlines[i] for i in lanes])
+        keep = np.concatenate([[True], np.linalg.norm(np.diff(points, axis=0), axis=-1) > 1e-3])
+        return cls(lanes, resample_polyline(points[keep], spacing), command)
+
+    def station(self, xy: np.ndarray) -> float:
+        """Arc length along the route of the point nearest to xy."""
+        return float(project_on_polyline(np.asarray(xy)[None], self.centerline)[0][0])
+
+
+@dataclass(frozen=True)
+class EgoState:
+    """Ego pose and motion; (x, y) is the box centre, heading in radians from +x."""
+
+    x: float
+    y: float
+    heading: float
+    speed: float
+    accel: float = 0.0
+    yaw_rate: float = 0.0
+    steer: float = 0.0
+    length: float = 5.0
+    width: float = 2.0
+
+    @property
+    def xy(self) -> np.ndarray:
+        return np.array([self.x, self.y])
+
+    def corners(self) -> np.ndarray:
+        return box_corners(self.x, self.y, self.heading, self.length, self.width)
+
+
+@dataclass(frozen=True)
+class Agents:
+    """Other road users at one instant, as columns (N may be 0)."""
+
+    ids: np.ndarray  # [N] int64, stable within an episode
+    xy: np.ndarray  # [N, 2]
+    heading: np.ndarray  # [N]
+    velocity: np.ndarray  # [N, 2] world frame
+    length: np.ndarray  # [N]
+    width: np.ndarray  # [N]
+    kind: np.ndarray  # [N] AgentKind
+
+    @classmethod
+    def empty(cls) -> Agents:
+        zeros = np.zeros(0)
+        return cls(np.zeros(0, np.int64), np.zeros((0, 2)), zeros, np.zeros((0, 2)), zeros, zeros, np.zeros(0, np.int8))
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    @property
+    def speed(self) -> np.ndarray:
+        return np.linalg.norm(self.velocity, axis=-1)
+
+    def corners(self) -> np.ndarray:
+        return box_corners(self.xy[:, 0], self.xy[:, 1], self.heading, self.length, self.width)
+
+
+@dataclass(frozen=True)
+class World:
+    """A frozen snapshot of the scene at time t."""
+
+    t: float
+    step: int
+    ego: EgoState
+    agents: Agents
+    lanes: LaneMap
+    route: Route
+    signals: np.ndarray  # [L] Signal of each lane's stop line
+    speed_range: tuple[float, float] = (0.0, 30.0)
