@@ -112,6 +112,28 @@ def _sample_lane(lane: AbstractLane, s_min: float, s_max: float) -> np.ndarray:
     return np.array([lane.position(s, 0.0) for s in stations])
 
 
+def _heading(line: np.ndarray, at: int) -> float:
+    delta = line[1] - line[0] if at == 0 else line[-1] - line[-2]
+    return float(np.arctan2(delta[1], delta[0]))
+
+
+def _ahead(line: np.ndarray, point: np.ndarray) -> bool:
+    """Whether point lies ahead of the end of line (within 60 degrees of its end heading)."""
+    delta = point - line[-1]
+    return abs(float(wrap_angle(np.arctan2(delta[1], delta[0]) - _heading(line, -1)))) < np.pi / 3
+
+
+def _bridge(line_from: np.ndarray, line_to: np.ndarray, n_points: int = 10) -> np.ndarray:
+    """Cubic Hermite curve from the end of one lane to the start of the next, tangent to both."""
+    p0, p1 = line_from[-1], line_to[0]
+    scale = np.linalg.norm(p1 - p0)
+    m0 = scale * np.array([np.cos(_heading(line_from, -1)), np.sin(_heading(line_from, -1))])
+    m1 = scale * np.array([np.cos(_heading(line_to, 0)), np.sin(_heading(line_to, 0))])
+    u = np.linspace(0.0, 1.0, n_points)[:, None]
+    return ((2 * u**3 - 3 * u**2 + 1) * p0 + (u**3 - 2 * u**2 + u) * m0 + (-2 * u**3 + 3 * u**2) * p1
+            + (u**3 - u**2) * m1)
+
+
 class HighwayBackend:
     def __init__(self, spec: ScenarioSpec) -> None:
         if spec.map not in SCENES:
@@ -183,22 +205,33 @@ class HighwayBackend:
                     widths.append(lane.width_at(0.0))
                     types.append(_lane_type(self.spec.map, (start, end, index), lane))
                     limits.append(lane.speed_limit or self.spec.speed_range[1])
-        ends_xy = np.array([line[-1] for line in lines])
-        starts_xy = np.array([line[0] for line in lines])
-        headings_end = np.array([np.arctan2(*(line[-1] - line[-2])[::-1]) for line in lines])
-        headings_start = np.array([np.arctan2(*(line[1] - line[0])[::-1]) for line in lines])
-        successors = []
-        for i in range(len(lines)):
-            close = np.linalg.norm(starts_xy - ends_xy[i], axis=-1) < 1.0
-            aligned = np.abs(wrap_angle(headings_start - headings_end[i])) < np.pi / 3
-            successors.append(tuple(int(j) for j in np.nonzero(close & aligned)[0] if j != i))
+        successors: list[list[int]] = [[] for _ in lines]
+        index_of = {key: i for i, key in enumerate(keys)}
+        for i, (start, end, _) in enumerate(keys):
+            for next_end, next_lanes in self.road.network.graph.get(end, {}).items():
+                candidates = [index_of[(end, next_end, j)] for j in range(len(next_lanes))]
+                gaps = [np.linalg.norm(lines[j][0] - lines[i][-1]) for j in candidates]
+                nearest = candidates[int(np.argmin(gaps))]
+                for j, gap in zip(candidates, gaps):
+                    turn = abs(float(wrap_angle(_heading(lines[j], 0) - _heading(lines[i], -1))))
+                    if gap < 1.0 and turn < np.pi / 3:
+                        successors[i].append(j)
+                    elif j == nearest and 1.0 <= gap < 10.0 and turn < np.pi / 2 and _ahead(lines[i], lines[j][0]):
+                        # highway-env's roundabout entries and exits leave a gap at the joint: bridge it
+                        successors[i].append(len(lines))
+                        successors.append([j])
+                        keys.append((f"{start}->{end}#{keys[i][2]}", f"{end}->{next_end}#{j - candidates[0]}", -1))
+                        lines.append(_bridge(lines[i], lines[j]))
+                        widths.append(widths[i])
+                        types.append(LaneType.JUNCTION)
+                        limits.append(limits[i])
         lane_map = LaneMap(
-            ids=tuple(f"{a}->{b}#{k}" for a, b, k in keys),
+            ids=tuple(f"{a}->{b}#{k}" if k >= 0 else f"bridge({a} | {b})" for a, b, k in keys),
             centerlines=tuple(lines),
             widths=np.array(widths, dtype=float),
             types=np.array(types, dtype=np.int8),
             speed_limits=np.array(limits, dtype=float),
-            successors=tuple(successors),
+            successors=tuple(tuple(succ) for succ in successors),
         )
         return lane_map, keys
 
@@ -217,7 +250,12 @@ class HighwayBackend:
         for next_node in nodes[1:]:
             current = self._nearest_next_lane(current, (current[1], next_node))
             route_keys.append(current)
-        lanes = [self._lane_keys.index(key) for key in route_keys]
+        lanes = []
+        for key in route_keys:
+            lane = self._lane_keys.index(key)
+            if lanes and lane not in self.lanes.successors[lanes[-1]]:
+                lanes.extend(b for b in self.lanes.successors[lanes[-1]] if lane in self.lanes.successors[b])
+            lanes.append(lane)
         if not nodes:  # straight roads: follow lane successors to the end of the map
             while True:
                 succ = [j for j in self.lanes.successors[lanes[-1]] if self.lanes.types[j] != LaneType.RAMP]

@@ -1,0 +1,1 @@
+"""Policies wrapped as simbench agents: baselines, rule-based experts and learned planners."""

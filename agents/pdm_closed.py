@@ -1,0 +1,120 @@
+"""PDM-Closed (Dauner et al., 2023) on simbench: IDM proposals scored by forward simulation.
+
+Proposals: IDM at several target speeds on the current lane and each neighbour lane.
+Each is rolled out for 4 s at 10 Hz against constant-velocity predictions of the other
+agents and scored with the PDMS terms (no collision, drivable area, TTC, progress);
+the best one becomes the plan.  It is the expert that teaches the learned planners and
+the reference planner whose progress normalises EP.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.planning import LanePath, current_lane, idm_rollout, lane_path, neighbour_lanes, plan_from_world_poses
+from agents.planning import poses_along
+from simbench.agent import Agent, AgentInput
+from simbench.control import Plan
+from simbench.geometry import box_corners, boxes_overlap, project_on_polyline, wrap_angle
+from simbench.scoring.collisions import REAR_ANGLE, bearing_from_ego
+from simbench.scoring.pdms import TTC_AHEAD_ANGLE, combine
+from simbench.world import World
+
+SPEED_FRACTIONS = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+SIM_DT = 0.1
+TTC_HORIZONS = (3, 6, 9)  # steps of 0.1 s
+LANE_CHANGE_PENALTY = 0.02
+KEEP_TARGET_BONUS = 0.03
+AGENT_RANGE = 100.0
+
+
+class PDMClosedAgent(Agent):
+    name = "pdm-closed"
+    inputs = frozenset({"world", "status"})
+
+    def reset(self, scenario, seed: int) -> None:
+        self._target_lane: int | None = None
+
+    def act(self, observation: AgentInput) -> Plan:
+        world = observation.world
+        lane = current_lane(world)
+        lanes = [lane] + neighbour_lanes(world, lane)
+        paths = [lane_path(world, candidate) for candidate in lanes]
+        max_speed = min(world.speed_range[1], float(world.lanes.speed_limits[lane]))
+        targets = SPEED_FRACTIONS * max_speed
+        candidates, owners = [], []
+        for index, path in enumerate(paths):
+            gap, leader_speed = path.leader(world)
+            stations, _ = idm_rollout(path, world.ego.speed, targets, gap, leader_speed, dt=SIM_DT)
+            candidates.append(poses_along(path, stations, SIM_DT))
+            owners.extend([index] * len(targets))
+        poses = np.concatenate(candidates)  # [K, T, 3]
+        owners = np.array(owners)
+        scores = self._score(world, poses, owners, paths)
+        bonus = np.where(owners == 0, 0.0, -LANE_CHANGE_PENALTY)
+        bonus += np.where(np.array([lanes[o] for o in owners]) == self._target_lane, KEEP_TARGET_BONUS, 0.0)
+        total = scores + bonus
+        best = int(np.argmax(total))
+        self._target_lane = lanes[owners[best]]
+        modes = np.stack([plan_from_world_poses(world, p, SIM_DT) for p in poses])
+        return Plan(modes[best], modes=modes, mode_scores=scores)
+
+    def _score(self, world: World, poses: np.ndarray, owners: np.ndarray, paths: list[LanePath]) -> np.ndarray:
+        """PDMS of each proposal on the predicted future, plus a small preference for safer time margins."""
+        ego = world.ego
+        k, n_steps, _ = poses.shape
+        ego_corners = box_corners(poses[..., 0], poses[..., 1], poses[..., 2], ego.length, ego.width)  # [K,T,4,2]
+        agents = world.agents
+        nc = np.ones(k)
+        ttc = np.ones(k)
+        first_hit = np.full(k, n_steps, dtype=float)
+        if len(agents):
+            near = np.linalg.norm(agents.xy - ego.xy, axis=-1) < AGENT_RANGE
+            t = (np.arange(n_steps) + 1) * SIM_DT
+            xy = agents.xy[near][:, None] + agents.velocity[near][:, None] * t[None, :, None]  # [N, T, 2]
+            heading = np.broadcast_to(agents.heading[near][:, None], xy.shape[:2])
+            corners = box_corners(xy[..., 0], xy[..., 1], heading, agents.length[near][:, None],
+                                  agents.width[near][:, None])  # [N, T, 4, 2]
+            bearing = bearing_from_ego(ego.xy, ego.heading, agents.xy[near])
+            # A car closing in from behind in our own lane is its problem, not ours, while we keep the lane.
+            behind_same_lane = (bearing > REAR_ANGLE) & self._in_lane(paths[0], agents.xy[near])
+            overlap = boxes_overlap(ego_corners[:, :, None], corners.transpose(1, 0, 2, 3)[None])  # [K, T, N]
+            counts = overlap & ~(behind_same_lane[None, None] & (owners == 0)[:, None, None])
+            collided = counts.any(axis=2)
+            nc = np.where(collided.any(axis=1), 0.0, 1.0)
+            first_hit = np.where(collided.any(axis=1), collided.argmax(axis=1), n_steps).astype(float)
+            ttc = self._ttc(poses, ego, corners, xy, owners)
+        on_road = world.lanes.on_drivable_area(ego_corners[:, 4::5].reshape(-1, 2)).reshape(k, -1)
+        dac = np.where(on_road.all(axis=1), 1.0, 0.0)
+        progress = np.array([p[-1] for p in np.linalg.norm(np.diff(poses[..., :2], axis=1), axis=-1).cumsum(1)])
+        feasible = (nc * dac) > 0
+        best_progress = progress[feasible].max() if feasible.any() else progress.max()
+        ep = np.where(best_progress < 1.0, 1.0, np.clip(progress / max(best_progress, 1e-6), 0.0, 1.0))
+        score = np.array([combine(nc[i], dac[i], ttc[i], ep[i], 1.0) for i in range(k)])
+        return score + 1e-3 * first_hit / n_steps
+
+    @staticmethod
+    def _in_lane(path: LanePath, xy: np.ndarray) -> np.ndarray:
+        _, lateral = project_on_polyline(xy, path.points)
+        return np.abs(lateral) < 0.5 * path.width
+
+    @staticmethod
+    def _ttc(poses: np.ndarray, ego, agent_corners: np.ndarray, agent_xy: np.ndarray, owners: np.ndarray
+             ) -> np.ndarray:
+        """TTC on the rollout: each pose pushed ahead at its own speed must not hit an agent in front."""
+        k, n_steps, _ = poses.shape
+        speed = np.linalg.norm(np.gradient(poses[..., :2], SIM_DT, axis=1), axis=-1)
+        violated = np.zeros(k, dtype=bool)
+        steps = np.arange(0, n_steps - max(TTC_HORIZONS), 2)
+        for horizon in TTC_HORIZONS:
+            travel = speed[:, steps] * horizon * SIM_DT
+            h = poses[:, steps, 2]
+            x = poses[:, steps, 0] + travel * np.cos(h)
+            y = poses[:, steps, 1] + travel * np.sin(h)
+            projected = box_corners(x, y, h, ego.length, ego.width)  # [K, S, 4, 2]
+            later = agent_corners[:, steps + horizon]  # [N, S, 4, 2]
+            hit = boxes_overlap(projected[:, :, None], later.transpose(1, 0, 2, 3)[None])  # [K, S, N]
+            delta = agent_xy[:, steps + horizon].transpose(1, 0, 2)[None] - poses[:, steps, None, :2]
+            bearing = np.abs(wrap_angle(np.arctan2(delta[..., 1], delta[..., 0]) - h[..., None]))
+            violated |= (hit & (bearing < TTC_AHEAD_ANGLE)).any(axis=(1, 2))
+        return np.where(violated, 0.0, 1.0)

@@ -1,0 +1,95 @@
+"""The agent interface (after NAVSIM's AbstractAgent) and the registry that finds agents by name.
+
+An agent declares which inputs it needs; the runner builds only those and calls
+``act`` at the scenario's replanning period.  It returns a :class:`Plan` (8 poses
+over 4 s in the ego frame) that the harness's tracker follows, or a direct
+:class:`Control` (RL policies).
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from dataclasses import dataclass
+from importlib.metadata import entry_points
+from typing import ClassVar
+
+import numpy as np
+
+from simbench.control import Control, Plan
+from simbench.errors import UserError
+from simbench.observe.structured import StructuredObservation
+from simbench.scenario import ScenarioSpec
+from simbench.world import Command, World
+
+INPUTS = frozenset({"world", "structured", "bev", "status"})
+ENTRY_POINT_GROUP = "simbench.agents"
+
+
+@dataclass(frozen=True)
+class AgentInput:
+    """What an agent sees at a planning step; fields it did not declare are None."""
+
+    t: float
+    command: Command
+    status: np.ndarray  # [10] ego status, always given (as on a real car)
+    world: World | None = None  # privileged: the full snapshot
+    history: Sequence[World] | None = None  # privileged: past snapshots at the physics rate, oldest first
+    structured: StructuredObservation | None = None
+    bev: np.ndarray | None = None  # uint8 [C, H, W]
+
+
+class Agent(ABC):
+    """Base class for every policy simbench can evaluate."""
+
+    name: ClassVar[str] = ""
+    inputs: ClassVar[frozenset[str]] = frozenset({"status"})
+
+    def reset(self, scenario: ScenarioSpec, seed: int) -> None:
+        """Called before each episode; stateful agents clear their memory here."""
+
+    @abstractmethod
+    def act(self, observation: AgentInput) -> Plan | Control:
+        """Plan from the observation."""
+
+
+def registered_agents() -> dict[str, str]:
+    """Agent names from installed entry points (group ``simbench.agents``) -> 'module:Class'."""
+    return {ep.name: ep.value for ep in entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def _import(target: str) -> type:
+    module_name, _, class_name = target.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as error:
+        raise UserError(f"cannot import module '{module_name}' for agent '{target}': {error}") from None
+    cls = getattr(module, class_name, None)
+    if cls is None:
+        raise UserError(f"module '{module_name}' has no class '{class_name}'")
+    return cls
+
+
+def load_agent_class(name: str) -> type[Agent]:
+    """An agent class by registered name, or by an explicit 'module:Class' the user passes."""
+    registry = registered_agents()
+    if name in registry:
+        cls = _import(registry[name])
+    elif ":" in name:
+        cls = _import(name)
+    else:
+        raise UserError(
+            f"unknown agent '{name}'. Valid names: {', '.join(sorted(registry))}; or pass 'module:Class'."
+        )
+    if not (inspect.isclass(cls) and callable(getattr(cls, "act", None))):
+        raise UserError(f"'{name}' is not an agent class: it needs an act(observation) method (see simbench.agent.Agent)")
+    inputs = set(getattr(cls, "inputs", {"status"}))
+    if not inputs <= INPUTS:
+        raise UserError(f"agent '{name}' declares unknown inputs {sorted(inputs - INPUTS)}; valid: {sorted(INPUTS)}")
+    return cls
+
+
+def make_agent(name: str) -> Agent:
+    return load_agent_class(name)()

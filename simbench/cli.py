@@ -1,0 +1,136 @@
+"""The ``simbench`` command line. Heavy modules are imported inside commands so --help is instant."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from simbench.errors import UserError
+
+app = typer.Typer(
+    help="simbench: closed-loop driving benchmark on highway-env and SUMO (PDMS scoring).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _fail(message: str) -> None:
+    typer.secho(f"error: {message}", fg=typer.colors.RED, err=True)
+    raise typer.Exit(code=2)
+
+
+@app.command("list")
+def list_command() -> None:
+    """List the registered agents and the shipped scenarios."""
+    from simbench.agent import registered_agents
+    from simbench.scenario import builtin_scenarios, load_scenario
+
+    typer.echo("agents:")
+    for name, target in sorted(registered_agents().items()):
+        typer.echo(f"  {name:20s} {target}")
+    typer.echo("scenarios:")
+    for name in builtin_scenarios():
+        spec = load_scenario(name)
+        typer.echo(f"  {name:20s} [{spec.backend}] {spec.description}")
+
+
+@app.command()
+def run(
+    agent: str = typer.Option(..., "--agent", "-a", help="Registered agent name, or 'module:Class'."),
+    scenario: list[str] = typer.Option(..., "--scenario", "-s", help="Scenario name or YAML path (repeatable)."),
+    episodes: int = typer.Option(10, min=1, help="Episodes per scenario (seeds seed .. seed+episodes-1)."),
+    seed: int = typer.Option(0, min=0, help="First seed."),
+    workers: int = typer.Option(1, min=1, help="Worker processes (the process executor when > 1)."),
+    executor: str = typer.Option("process", help="serial | process."),
+    out: Path = typer.Option(Path("results.jsonl"), help="JSONL file; one line is appended per finished episode."),
+    save_traces: Optional[Path] = typer.Option(None, help="Keep each episode's trace (.npz) under this folder."),
+) -> None:
+    """Run closed-loop episodes, append results to --out and print a summary table."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from simbench.agent import load_agent_class
+    from simbench.leaderboard import build_leaderboard
+    from simbench.runner import Job, iter_results
+    from simbench.scenario import load_scenario
+
+    if executor not in ("serial", "process"):
+        _fail(f"unknown executor '{executor}'; choose serial or process")
+    try:
+        load_agent_class(agent)
+        specs = [load_scenario(s) for s in scenario]
+    except UserError as error:
+        _fail(str(error))
+    jobs = [Job(agent, s, seed + k) for s in scenario for k in range(episodes)]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    records = []
+    console = Console(stderr=True)
+    names = ", ".join(spec.name for spec in specs)
+    with open(out, "a") as handle, Progress(
+        TextColumn(f"{agent} on {names}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=console
+    ) as progress:
+        task = progress.add_task("episodes", total=len(jobs))
+        for record in iter_results(jobs, workers, executor, str(save_traces) if save_traces else None):
+            handle.write(json.dumps(record) + "\n")
+            handle.flush()
+            os.fsync(handle.fileno())
+            records.append(record)
+            progress.advance(task)
+    _print_table(build_leaderboard(records), console)
+    failed = [r for r in records if r.get("failure")]
+    for record in failed:
+        console.print(f"[yellow]failed[/] {record['scenario']} seed {record['seed']}: {record['failure']}")
+    console.print(f"results appended to {out}")
+
+
+def _print_table(rows: list[dict], console) -> None:
+    from rich.table import Table
+
+    table = Table(title="simbench summary (scores are 0-1 fractions)")
+    columns = ["agent", "scenario", "episodes", "failures", "nc", "dac", "ttc", "comfort", "ep", "pdms",
+               "collision_rate", "at_fault_rate"]
+    for column in columns:
+        table.add_column(column, justify="left" if column in ("agent", "scenario") else "right")
+    for row in rows:
+        table.add_row(*[f"{row[c]:.3f}" if isinstance(row[c], float) else str(row[c]) for c in columns])
+    console.print(table)
+
+
+@app.command()
+def leaderboard(
+    results: list[Path] = typer.Argument(..., help="One or more JSONL results files."),
+    csv: Optional[Path] = typer.Option(None, "--csv", help="Write the leaderboard as CSV here."),
+) -> None:
+    """Aggregate results into one row per agent x scenario, plus a mean row per agent."""
+    from rich.console import Console
+
+    from simbench.leaderboard import build_leaderboard, read_results, write_csv
+
+    try:
+        rows = build_leaderboard(read_results(results))
+    except UserError as error:
+        _fail(str(error))
+    if not rows:
+        _fail("no episode records in the given files")
+    _print_table(rows, Console())
+    if csv:
+        write_csv(rows, csv)
+        typer.echo(f"wrote {csv}")
+
+
+def main() -> None:
+    try:
+        app()
+    except UserError as error:
+        typer.secho(f"error: {error}", fg=typer.colors.RED, err=True)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,190 @@
+"""The PDM score of one episode, term by term as written in DESIGN.md (NAVSIM v1.1, closed loop).
+
+PDMS = NC * DAC * (5 * TTC + 5 * EP + 2 * C) / 12, all terms in [0, 1].
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy.signal import savgol_filter
+
+from simbench.geometry import box_corners, boxes_overlap
+from simbench.scoring.collisions import REAR_ANGLE, bearing_from_ego, classify_collisions, lane_context
+from simbench.trace import Trace
+
+TTC_HORIZONS_S = (0.0, 0.3, 0.6, 0.9)
+TTC_AHEAD_ANGLE = np.deg2rad(30.0)
+TTC_MIN_SPEED = 5e-3
+EP_MIN_REFERENCE_PROGRESS = 5.0  # metres
+WEIGHTS = {"ttc": 5.0, "ep": 5.0, "comfort": 2.0}
+COMFORT_BOUNDS = {  # nuPlan / NAVSIM
+    "min_lon_accel": -4.05,
+    "max_lon_accel": 2.40,
+    "max_abs_lat_accel": 4.89,
+    "max_abs_jerk": 8.37,
+    "max_abs_lon_jerk": 4.13,
+    "max_abs_yaw_accel": 1.93,
+    "max_abs_yaw_rate": 0.95,
+}
+
+
+@dataclass
+class EpisodeScore:
+    nc: float = 0.0
+    dac: float = 0.0
+    ttc: float = 0.0
+    comfort: float = 0.0
+    ep: float = 0.0
+    pdms: float = 0.0
+    any_collision: bool = False
+    at_fault_collision: bool = False
+    collision_types: list[str] = field(default_factory=list)
+    off_road: bool = False
+    ttc_violation_s: float | None = None
+    comfortable_fraction: float = 0.0
+    progress_m: float = 0.0
+    reference_progress_m: float | None = None
+    mean_speed: float = 0.0
+    duration_s: float = 0.0
+    latency_ms: float = 0.0
+    failure: str | None = None
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def no_collision(trace: Trace) -> tuple[float, list]:
+    """NC: 0 for an at-fault collision with a vehicle or pedestrian, 0.5 with a static object; the minimum
+    over the episode. Each agent's collision is judged at its first contact only."""
+    speed = np.linalg.norm(trace.agent_velocity, axis=-1)
+    seen: set[int] = set()
+    collisions = []
+    ego_corners = box_corners(*(trace.ego[:, i] for i in (0, 1, 2, 7, 8)))
+    agent_corners = box_corners(trace.agent_xy[..., 0], trace.agent_xy[..., 1], trace.agent_heading,
+                                trace.agent_length, trace.agent_width)
+    touching = trace.agent_valid & boxes_overlap(ego_corners[:, None], agent_corners)
+    for step in np.nonzero(touching.any(axis=1))[0]:
+        for c in classify_collisions(
+            int(step), trace.ego[step], trace.agent_ids[step], trace.agent_xy[step], trace.agent_heading[step],
+            speed[step], trace.agent_length[step], trace.agent_width[step], trace.agent_kind[step], trace.lanes,
+        ):
+            if c.agent_id not in seen:
+                seen.add(c.agent_id)
+                collisions.append(c)
+    nc = min([0.5 if c.static_object else 0.0 for c in collisions if c.at_fault], default=1.0)
+    return nc, collisions
+
+
+def drivable_area_compliance(trace: Trace, off_road: np.ndarray) -> float:
+    """DAC: 0 if any corner of the ego box leaves the drivable area at any step."""
+    return 0.0 if off_road.any() else 1.0
+
+
+def time_to_collision(trace: Trace, multiple_lanes: np.ndarray, off_road: np.ndarray, in_junction: np.ndarray
+                      ) -> tuple[float, float | None]:
+    """TTC: project the ego box along its heading at constant speed by 0, 0.3, 0.6, 0.9 s and intersect with
+    the agents' recorded boxes then. Counts if the other is ahead (< 30 deg) or, while the ego spans lanes /
+    is off-road / in a junction, if it is not behind. Returns (TTC, time of the first violation)."""
+    x, y, heading, speed, length, width = (trace.ego[:, i] for i in (0, 1, 2, 3, 7, 8))
+    relaxed = multiple_lanes | off_road | in_junction
+    n_steps = len(trace)
+    violation_steps = []
+    for horizon in TTC_HORIZONS_S:
+        offset = int(round(horizon / trace.dt))
+        if offset >= n_steps:
+            break
+        now = np.arange(n_steps - offset)
+        later = now + offset
+        moving = speed[now] >= TTC_MIN_SPEED
+        travel = speed[now] * horizon
+        ego_corners = box_corners(x[now] + travel * np.cos(heading[now]), y[now] + travel * np.sin(heading[now]),
+                                  heading[now], length[now], width[now])
+        xy = trace.agent_xy[later]
+        corners = box_corners(xy[..., 0], xy[..., 1], trace.agent_heading[later], trace.agent_length[later],
+                              trace.agent_width[later])
+        hit = trace.agent_valid[later] & boxes_overlap(ego_corners[:, None], corners)
+        ego_xy = np.stack([x[now], y[now]], -1)[:, None]
+        bearing = bearing_from_ego(ego_xy, heading[now][:, None], xy)
+        counts = hit & ((bearing < TTC_AHEAD_ANGLE) | (relaxed[now][:, None] & (bearing <= REAR_ANGLE)))
+        violation_steps.extend(now[moving & counts.any(axis=1)].tolist())
+    if not violation_steps:
+        return 1.0, None
+    return 0.0, float(trace.t[min(violation_steps)] - trace.t[0])
+
+
+def _savgol(values: np.ndarray, dt: float, window: int, deriv: int = 0) -> np.ndarray:
+    window = min(window, len(values))
+    if window <= 2:
+        return np.zeros_like(values) if deriv else values
+    return savgol_filter(values, window_length=window, polyorder=min(2, window - 1), deriv=deriv, delta=dt)
+
+
+def comfort(trace: Trace) -> tuple[float, float]:
+    """C: 1 if at every step all six nuPlan comfort bounds hold, with NAVSIM's Savitzky-Golay filters
+    (acceleration window 8, jerk / yaw derivatives window 15, polynomial order 2). Returns (C, fraction)."""
+    dt = trace.dt
+    speed, yaw_rate_recorded = trace.ego[:, 3], trace.ego[:, 5]
+    lon_accel = _savgol(trace.ego[:, 4], dt, 8)
+    lat_accel = _savgol(speed * yaw_rate_recorded, dt, 8)
+    jerk = _savgol(np.hypot(lon_accel, lat_accel), dt, 15, deriv=1)
+    lon_jerk = _savgol(lon_accel, dt, 15, deriv=1)
+    heading = np.unwrap(trace.ego[:, 2])
+    yaw_rate = _savgol(heading, dt, 15, deriv=1)
+    yaw_accel = _savgol(heading, dt, 15, deriv=2)
+    b = COMFORT_BOUNDS
+    ok = (
+        (lon_accel > b["min_lon_accel"]) & (lon_accel < b["max_lon_accel"])
+        & (np.abs(lat_accel) < b["max_abs_lat_accel"])
+        & (np.abs(jerk) < b["max_abs_jerk"])
+        & (np.abs(lon_jerk) < b["max_abs_lon_jerk"])
+        & (np.abs(yaw_accel) < b["max_abs_yaw_accel"])
+        & (np.abs(yaw_rate) < b["max_abs_yaw_rate"])
+    )
+    return (1.0 if ok.all() else 0.0), float(ok.mean()) if len(ok) else 1.0
+
+
+def progress_along_route(trace: Trace) -> float:
+    """Metres travelled along the route centreline from the first to the last step (never negative)."""
+    start, end = trace.route.station(trace.ego[0, :2]), trace.route.station(trace.ego[-1, :2])
+    return max(0.0, end - start)
+
+
+def ego_progress(progress: float, reference_progress: float | None) -> float:
+    """EP: progress over the reference planner's on the same scenario and seed, capped at 1; 1 when the
+    reference makes less than 5 m."""
+    if reference_progress is None or reference_progress < EP_MIN_REFERENCE_PROGRESS:
+        return 1.0
+    return float(np.clip(progress / reference_progress, 0.0, 1.0))
+
+
+def combine(nc: float, dac: float, ttc: float, ep: float, c: float) -> float:
+    weighted = WEIGHTS["ttc"] * ttc + WEIGHTS["ep"] * ep + WEIGHTS["comfort"] * c
+    return nc * dac * weighted / sum(WEIGHTS.values())
+
+
+def score_trace(trace: Trace, reference_progress: float | None) -> EpisodeScore:
+    """Score a finished episode. A failed episode (agent error, timeout, crash) scores 0 with its reason."""
+    score = EpisodeScore(failure=trace.meta.get("failure"), reference_progress_m=reference_progress)
+    if len(trace):
+        score.duration_s = float(trace.t[-1] - trace.t[0])
+        score.mean_speed = float(trace.ego[:, 3].mean())
+        score.progress_m = progress_along_route(trace)
+        score.latency_ms = float(trace.plan_latency_ms.mean()) if len(trace.plan_latency_ms) else 0.0
+    if score.failure or len(trace) < 2:
+        score.failure = score.failure or "empty trace"
+        return score
+    corners = box_corners(*(trace.ego[:, i] for i in (0, 1, 2, 7, 8)))
+    multiple_lanes, off_road, in_junction = lane_context(trace.lanes, corners, trace.ego[:, :2])
+    score.nc, collisions = no_collision(trace)
+    score.any_collision = bool(collisions)
+    score.at_fault_collision = any(c.at_fault for c in collisions)
+    score.collision_types = [c.kind.value for c in collisions]
+    score.dac = drivable_area_compliance(trace, off_road)
+    score.off_road = bool(off_road.any())
+    score.ttc, score.ttc_violation_s = time_to_collision(trace, multiple_lanes, off_road, in_junction)
+    score.comfort, score.comfortable_fraction = comfort(trace)
+    score.ep = ego_progress(score.progress_m, reference_progress)
+    score.pdms = combine(score.nc, score.dac, score.ttc, score.ep, score.comfort)
+    return score
