@@ -4,8 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.planning import IDMParams, LanePath, current_lane, idm_rollout, lane_path, neighbour_lanes
-from agents.planning import plan_from_world_poses, poses_along
+from agents.planning import (
+    IDMParams,
+    LanePath,
+    current_lane,
+    idm_rollout,
+    lane_path,
+    neighbour_lanes,
+    plan_from_world_poses,
+    poses_along,
+)
 from simbench.agent import Agent, AgentInput
 from simbench.control import Plan
 from simbench.geometry import project_on_polyline
@@ -15,8 +23,9 @@ from simbench.world import World
 def idm_accel(path: LanePath, world: World, params: IDMParams = IDMParams()) -> float:
     """The IDM acceleration the ego would have now on this path."""
     gap, leader_speed = path.leader(world)
-    stations, speeds = idm_rollout(path, world.ego.speed, np.array([np.inf]), gap, leader_speed, horizon_s=0.1,
-                                   params=params)
+    stations, speeds = idm_rollout(
+        path, world.ego.speed, np.array([np.inf]), gap, leader_speed, horizon_s=0.1, params=params
+    )
     return float((speeds[0, 0] - world.ego.speed) / 0.1)
 
 
@@ -44,7 +53,9 @@ class IDMAgent(Agent):
             own = idm_accel(path, world, self.params)
             for other in neighbour_lanes(world, lane):
                 candidate = lane_path(world, other)
-                if idm_accel(candidate, world, self.params) - own > self.gain_threshold and self._safe(candidate, world):
+                if idm_accel(candidate, world, self.params) - own > self.gain_threshold and self._safe(
+                    candidate, world
+                ):
                     path, self._target_lane = candidate, other
                     break
         gap, leader_speed = path.leader(world)
@@ -63,8 +74,11 @@ class IDMAgent(Agent):
             follower_speed = float(agents.speed[index])
             closing = follower_speed - world.ego.speed
             p = self.params
-            wanted = p.min_gap + max(0.0, follower_speed * p.time_headway + follower_speed * closing /
-                                     (2 * np.sqrt(p.max_accel * p.comfort_decel)))
+            wanted = p.min_gap + max(
+                0.0,
+                follower_speed * p.time_headway
+                + follower_speed * closing / (2 * np.sqrt(p.max_accel * p.comfort_decel)),
+            )
             if gap <= 0 or p.max_accel * (1 - (wanted / gap) ** 2) < -self.safe_decel:
                 return False
         return True

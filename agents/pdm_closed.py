@@ -11,8 +11,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.planning import LanePath, current_lane, idm_rollout, lane_path, neighbour_lanes, plan_from_world_poses
-from agents.planning import poses_along
+from agents.planning import (
+    LanePath,
+    current_lane,
+    idm_rollout,
+    lane_path,
+    neighbour_lanes,
+    plan_from_world_poses,
+    poses_along,
+)
 from simbench.agent import Agent, AgentInput
 from simbench.control import Plan
 from simbench.geometry import box_corners, boxes_overlap, project_on_polyline, wrap_angle
@@ -42,15 +49,16 @@ class PDMClosedAgent(Agent):
         paths = [lane_path(world, candidate) for candidate in lanes]
         max_speed = min(world.speed_range[1], float(world.lanes.speed_limits[lane]))
         targets = SPEED_FRACTIONS * max_speed
-        candidates, owners = [], []
+        candidates, known_road, owners = [], [], []
         for index, path in enumerate(paths):
             gap, leader_speed = path.leader(world)
             stations, _ = idm_rollout(path, world.ego.speed, targets, gap, leader_speed, dt=SIM_DT)
             candidates.append(poses_along(path, stations, SIM_DT))
+            known_road.append(stations < path.stations[-1] - 1.0)  # past the map's end the road is unknown
             owners.extend([index] * len(targets))
         poses = np.concatenate(candidates)  # [K, T, 3]
         owners = np.array(owners)
-        scores = self._score(world, poses, owners, paths)
+        scores = self._score(world, poses, np.concatenate(known_road), owners, paths)
         bonus = np.where(owners == 0, 0.0, -LANE_CHANGE_PENALTY)
         bonus += np.where(np.array([lanes[o] for o in owners]) == self._target_lane, KEEP_TARGET_BONUS, 0.0)
         total = scores + bonus
@@ -59,7 +67,9 @@ class PDMClosedAgent(Agent):
         modes = np.stack([plan_from_world_poses(world, p, SIM_DT) for p in poses])
         return Plan(modes[best], modes=modes, mode_scores=scores)
 
-    def _score(self, world: World, poses: np.ndarray, owners: np.ndarray, paths: list[LanePath]) -> np.ndarray:
+    def _score(
+        self, world: World, poses: np.ndarray, known_road: np.ndarray, owners: np.ndarray, paths: list[LanePath]
+    ) -> np.ndarray:
         """PDMS of each proposal on the predicted future, plus a small preference for safer time margins."""
         ego = world.ego
         k, n_steps, _ = poses.shape
@@ -73,8 +83,9 @@ class PDMClosedAgent(Agent):
             t = (np.arange(n_steps) + 1) * SIM_DT
             xy = agents.xy[near][:, None] + agents.velocity[near][:, None] * t[None, :, None]  # [N, T, 2]
             heading = np.broadcast_to(agents.heading[near][:, None], xy.shape[:2])
-            corners = box_corners(xy[..., 0], xy[..., 1], heading, agents.length[near][:, None],
-                                  agents.width[near][:, None])  # [N, T, 4, 2]
+            corners = box_corners(
+                xy[..., 0], xy[..., 1], heading, agents.length[near][:, None], agents.width[near][:, None]
+            )  # [N, T, 4, 2]
             bearing = bearing_from_ego(ego.xy, ego.heading, agents.xy[near])
             # A car closing in from behind in our own lane is its problem, not ours, while we keep the lane.
             behind_same_lane = (bearing > REAR_ANGLE) & self._in_lane(paths[0], agents.xy[near])
@@ -84,8 +95,8 @@ class PDMClosedAgent(Agent):
             nc = np.where(collided.any(axis=1), 0.0, 1.0)
             first_hit = np.where(collided.any(axis=1), collided.argmax(axis=1), n_steps).astype(float)
             ttc = self._ttc(poses, ego, corners, xy, owners)
-        on_road = world.lanes.on_drivable_area(ego_corners[:, 4::5].reshape(-1, 2)).reshape(k, -1)
-        dac = np.where(on_road.all(axis=1), 1.0, 0.0)
+        on_road = world.lanes.on_drivable_area(ego_corners[:, 4::5].reshape(-1, 2)).reshape(k, -1, 4).all(-1)
+        dac = np.where((on_road | ~known_road[:, 4::5]).all(axis=1), 1.0, 0.0)
         progress = np.array([p[-1] for p in np.linalg.norm(np.diff(poses[..., :2], axis=1), axis=-1).cumsum(1)])
         feasible = (nc * dac) > 0
         best_progress = progress[feasible].max() if feasible.any() else progress.max()
@@ -99,8 +110,7 @@ class PDMClosedAgent(Agent):
         return np.abs(lateral) < 0.5 * path.width
 
     @staticmethod
-    def _ttc(poses: np.ndarray, ego, agent_corners: np.ndarray, agent_xy: np.ndarray, owners: np.ndarray
-             ) -> np.ndarray:
+    def _ttc(poses: np.ndarray, ego, agent_corners: np.ndarray, agent_xy: np.ndarray, owners: np.ndarray) -> np.ndarray:
         """TTC on the rollout: each pose pushed ahead at its own speed must not hit an agent in front."""
         k, n_steps, _ = poses.shape
         speed = np.linalg.norm(np.gradient(poses[..., :2], SIM_DT, axis=1), axis=-1)

@@ -12,8 +12,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from simbench.control import PLAN_DT, PLAN_STEPS, Plan
-from simbench.geometry import interpolate_polyline, polyline_arclength, project_on_polyline, resample_polyline, to_local
-from simbench.geometry import wrap_angle
+from simbench.geometry import (
+    interpolate_polyline,
+    polyline_arclength,
+    project_on_polyline,
+    resample_polyline,
+    to_local,
+    wrap_angle,
+)
 from simbench.world import LaneType, Signal, World
 
 PATH_SPACING = 1.0  # metres between path points
@@ -188,7 +194,14 @@ def idm_rollout(
         t = step * dt
         desired = np.minimum(target_speeds, np.interp(s, path.stations, path.speed_envelope))
         desired = np.maximum(desired, 0.1)
-        free = 1.0 - (v / desired) ** params.delta
+        # Improved IDM free-road term: above the desired speed, slow down at most at the comfortable rate.
+        ratio = v / desired
+        exponent = params.max_accel * params.delta / params.comfort_decel
+        free = np.where(
+            ratio <= 1.0,
+            1.0 - ratio**params.delta,
+            -(params.comfort_decel / params.max_accel) * (1.0 - ratio ** (-exponent)),
+        )
         if np.isfinite(gap0):
             gap = gap0 + leader_speed * t - (s - path.ego_station)
             closing = v - leader_speed

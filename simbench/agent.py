@@ -80,11 +80,11 @@ def load_agent_class(name: str) -> type[Agent]:
     elif ":" in name:
         cls = _import(name)
     else:
-        raise UserError(
-            f"unknown agent '{name}'. Valid names: {', '.join(sorted(registry))}; or pass 'module:Class'."
-        )
+        raise UserError(f"unknown agent '{name}'. Valid names: {', '.join(sorted(registry))}; or pass 'module:Class'.")
     if not (inspect.isclass(cls) and callable(getattr(cls, "act", None))):
-        raise UserError(f"'{name}' is not an agent class: it needs an act(observation) method (see simbench.agent.Agent)")
+        raise UserError(
+            f"'{name}' is not an agent class: it needs an act(observation) method (see simbench.agent.Agent)"
+        )
     inputs = set(getattr(cls, "inputs", {"status"}))
     if not inputs <= INPUTS:
         raise UserError(f"agent '{name}' declares unknown inputs {sorted(inputs - INPUTS)}; valid: {sorted(INPUTS)}")

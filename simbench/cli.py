@@ -6,7 +6,6 @@ import json
 import os
 import sys
 from pathlib import Path
-from typing import Optional
 
 import typer
 
@@ -49,7 +48,7 @@ def run(
     workers: int = typer.Option(1, min=1, help="Worker processes (the process executor when > 1)."),
     executor: str = typer.Option("process", help="serial | process."),
     out: Path = typer.Option(Path("results.jsonl"), help="JSONL file; one line is appended per finished episode."),
-    save_traces: Optional[Path] = typer.Option(None, help="Keep each episode's trace (.npz) under this folder."),
+    save_traces: Path | None = typer.Option(None, help="Keep each episode's trace (.npz) under this folder."),
 ) -> None:
     """Run closed-loop episodes, append results to --out and print a summary table."""
     from rich.console import Console
@@ -72,9 +71,12 @@ def run(
     records = []
     console = Console(stderr=True)
     names = ", ".join(spec.name for spec in specs)
-    with open(out, "a") as handle, Progress(
-        TextColumn(f"{agent} on {names}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=console
-    ) as progress:
+    with (
+        open(out, "a") as handle,
+        Progress(
+            TextColumn(f"{agent} on {names}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=console
+        ) as progress,
+    ):
         task = progress.add_task("episodes", total=len(jobs))
         for record in iter_results(jobs, workers, executor, str(save_traces) if save_traces else None):
             handle.write(json.dumps(record) + "\n")
@@ -93,8 +95,20 @@ def _print_table(rows: list[dict], console) -> None:
     from rich.table import Table
 
     table = Table(title="simbench summary (scores are 0-1 fractions)")
-    columns = ["agent", "scenario", "episodes", "failures", "nc", "dac", "ttc", "comfort", "ep", "pdms",
-               "collision_rate", "at_fault_rate"]
+    columns = [
+        "agent",
+        "scenario",
+        "episodes",
+        "failures",
+        "nc",
+        "dac",
+        "ttc",
+        "comfort",
+        "ep",
+        "pdms",
+        "collision_rate",
+        "at_fault_rate",
+    ]
     for column in columns:
         table.add_column(column, justify="left" if column in ("agent", "scenario") else "right")
     for row in rows:
@@ -105,7 +119,7 @@ def _print_table(rows: list[dict], console) -> None:
 @app.command()
 def leaderboard(
     results: list[Path] = typer.Argument(..., help="One or more JSONL results files."),
-    csv: Optional[Path] = typer.Option(None, "--csv", help="Write the leaderboard as CSV here."),
+    csv: Path | None = typer.Option(None, "--csv", help="Write the leaderboard as CSV here."),
 ) -> None:
     """Aggregate results into one row per agent x scenario, plus a mean row per agent."""
     from rich.console import Console

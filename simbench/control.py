@@ -51,7 +51,9 @@ class VehicleLimits:
     max_decel: float = 8.0
     max_steer: float = 0.6
     max_steer_rate: float = 0.6  # rad/s
-    max_jerk: float = 4.0  # m/s^3, applied by the tracker to keep the ride comfortable
+    max_jerk: float = 3.0  # m/s^3, applied by the tracker to keep the ride comfortable
+    emergency_decel: float = 4.0  # m/s^2: a plan braking harder than this is followed without the jerk limit
+    emergency_jerk: float = 15.0
 
 
 def bicycle_step(ego: EgoState, control: Control, dt: float, limits: VehicleLimits = VehicleLimits()) -> EgoState:
@@ -125,7 +127,8 @@ class Tracker:
         accel = plan_accel + 1.0 * (target_speed - ego.speed)
         if target_speed < 0.3 and ego.speed < 0.5:
             accel = min(accel, -ego.speed / self.dt)  # come to a clean stop
-        max_change = self.limits.max_jerk * self.dt
+        jerk = self.limits.emergency_jerk if accel < -self.limits.emergency_decel else self.limits.max_jerk
+        max_change = jerk * self.dt
         accel = float(np.clip(accel, self._last_accel - max_change, self._last_accel + max_change))
         accel = float(np.clip(accel, -self.limits.max_decel, self.limits.max_accel))
         self._last_accel = accel

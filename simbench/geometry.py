@@ -17,9 +17,7 @@ def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
     return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def box_corners(
-    x: np.ndarray, y: np.ndarray, heading: np.ndarray, length: np.ndarray, width: np.ndarray
-) -> np.ndarray:
+def box_corners(x: np.ndarray, y: np.ndarray, heading: np.ndarray, length: np.ndarray, width: np.ndarray) -> np.ndarray:
     """Corners of oriented boxes centred at (x, y); inputs broadcast, output [..., 4, 2]."""
     x, y, heading, length, width = np.broadcast_arrays(x, y, heading, length, width)
     cos, sin = np.cos(heading)[..., None], np.sin(heading)[..., None]

@@ -12,8 +12,20 @@ from typing import Any
 
 from simbench.errors import UserError
 
-COLUMNS = ["agent", "scenario", "episodes", "failures", "nc", "dac", "ttc", "comfort", "ep", "pdms",
-           "collision_rate", "at_fault_rate"]
+COLUMNS = [
+    "agent",
+    "scenario",
+    "episodes",
+    "failures",
+    "nc",
+    "dac",
+    "ttc",
+    "comfort",
+    "ep",
+    "pdms",
+    "collision_rate",
+    "at_fault_rate",
+]
 EXTRA_COLUMNS = ["progress_m", "mean_speed", "latency_ms"]
 
 
@@ -47,8 +59,12 @@ def _mean(values: list[float]) -> float:
 
 
 def _row(agent: str, scenario: str, records: list[dict[str, Any]]) -> dict[str, Any]:
-    row: dict[str, Any] = {"agent": agent, "scenario": scenario, "episodes": len(records),
-                           "failures": sum(1 for r in records if r.get("failure"))}
+    row: dict[str, Any] = {
+        "agent": agent,
+        "scenario": scenario,
+        "episodes": len(records),
+        "failures": sum(1 for r in records if r.get("failure")),
+    }
     for key in ("nc", "dac", "ttc", "comfort", "ep", "pdms"):  # failed episodes count as 0 (their stored scores)
         row[key] = _mean([float(r[key]) for r in records])
     row["collision_rate"] = _mean([float(bool(r["any_collision"])) for r in records])
@@ -67,8 +83,12 @@ def build_leaderboard(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
         scenario_rows = [_row(agent, s, groups[(agent, s)]) for a, s in sorted(groups) if a == agent]
         rows.extend(scenario_rows)
         if len(scenario_rows) > 1:  # the mean of the per-scenario scores, so each scenario weighs the same
-            mean = {"agent": agent, "scenario": "mean", "episodes": sum(r["episodes"] for r in scenario_rows),
-                    "failures": sum(r["failures"] for r in scenario_rows)}
+            mean = {
+                "agent": agent,
+                "scenario": "mean",
+                "episodes": sum(r["episodes"] for r in scenario_rows),
+                "failures": sum(r["failures"] for r in scenario_rows),
+            }
             for key in COLUMNS[4:] + EXTRA_COLUMNS:
                 mean[key] = _mean([r[key] for r in scenario_rows])
             rows.append(mean)

@@ -89,20 +89,48 @@ def _validated(action: Any) -> Plan | Control:
     raise InvalidAction(f"act() must return a Plan or a Control, got {type(action).__name__}")
 
 
-class EpisodeRunner:
-    """Plays one agent on one scenario: observe -> act -> track -> step, recording a Trace."""
+class SimulatorError(Exception):
+    """The simulator failed (its episode fails; the worker starts a fresh simulation)."""
 
-    def __init__(self, agent: Agent, spec: ScenarioSpec) -> None:
-        self.agent = agent
+
+class ClosedLoop:
+    """The closed loop of one episode, one planning period at a time: observe -> act -> track -> step.
+
+    Used by :class:`EpisodeRunner` with an agent and by the Gymnasium env with a policy's actions,
+    so both run the same loop and record the same Trace.
+    """
+
+    def __init__(self, spec: ScenarioSpec, inputs: frozenset[str]) -> None:
         self.spec = spec
-        inputs = agent.inputs
+        self.inputs = inputs
         self.structured = StructuredObserver() if "structured" in inputs else None
         self.bev = BevRenderer() if "bev" in inputs else None
 
-    def observe(self, history: deque[World]) -> AgentInput:
-        world = history[-1]
-        inputs = self.agent.inputs
-        frames = list(history)
+    def reset(self, seed: int) -> World:
+        self.backend = _backend(self.spec)
+        self.tracker = Tracker(self.spec.dt)
+        try:
+            world = self.backend.reset(seed)
+        except Exception as error:
+            _drop_backend(self.spec)
+            raise SimulatorError(f"{type(error).__name__}: {error}") from error
+        self.history: deque[World] = deque([world], maxlen=HISTORY_FRAMES)
+        self.worlds, self.plans = [world], []
+        self.termination: str | None = None
+        self.failure: str | None = None
+        self.route_length = float(world.route.arclength[-1])
+        return world
+
+    @property
+    def world(self) -> World:
+        return self.history[-1]
+
+    @property
+    def done(self) -> bool:
+        return self.termination is not None
+
+    def observe(self) -> AgentInput:
+        world, inputs, frames = self.world, self.inputs, list(self.history)
         return AgentInput(
             t=world.t,
             command=world.route.command,
@@ -113,60 +141,64 @@ class EpisodeRunner:
             bev=self.bev(frames, self.spec.physics_hz) if self.bev else None,
         )
 
-    def run(self, seed: int, meta: dict[str, Any]) -> Trace:
-        spec = self.spec
-        backend = _backend(spec)
-        self.agent.reset(spec, seed)
-        tracker = Tracker(spec.dt)
-        try:
-            world = backend.reset(seed)
-        except Exception as error:
-            _drop_backend(spec)
-            raise SimulatorError(f"{type(error).__name__}: {error}") from error
-        history: deque[World] = deque([world], maxlen=HISTORY_FRAMES)
-        worlds, plans = [world], []
-        control, termination, failure = Control(0.0, 0.0), "time_limit", None
-        route_length = float(world.route.arclength[-1])
-        for step in range(spec.n_steps):
-            if step % spec.replan_every == 0:
-                started = time.perf_counter()
-                try:
-                    action = _validated(self.agent.act(self.observe(history)))
-                except InvalidAction as error:
-                    failure, termination = f"invalid_action: {error}", "failure"
-                    break
-                except Exception as error:  # noqa: BLE001 - a broken agent fails its episode only
-                    failure, termination = f"agent_error: {type(error).__name__}: {error}", "failure"
-                    meta["traceback"] = traceback.format_exc(limit=5)
-                    break
-                latency = 1000.0 * (time.perf_counter() - started)
-                if isinstance(action, Plan):
-                    tracker.set_plan(action, world.ego, world.t)
-                    plans.append((step, action, latency))
-                else:
-                    control = action
-            if plans and plans[-1][0] <= step and isinstance(action, Plan):
-                control = tracker.control(world.ego, world.t)
+    def fail(self, reason: str) -> None:
+        self.failure, self.termination = reason, "failure"
+
+    def apply(self, action: Plan | Control, latency_ms: float = 0.0) -> None:
+        """Execute an action for one replanning period (or until the episode ends)."""
+        action = _validated(action)
+        if isinstance(action, Plan):
+            self.tracker.set_plan(action, self.world.ego, self.world.t)
+            self.plans.append((len(self.worlds) - 1, action, latency_ms))
+        for _ in range(self.spec.replan_every):
+            world = self.world
+            control = self.tracker.control(world.ego, world.t) if isinstance(action, Plan) else action
             try:
-                world = backend.step(control)
-            except Exception as error:
-                _drop_backend(spec)
-                failure, termination = f"simulator_error: {type(error).__name__}: {error}", "failure"
-                break
-            history.append(world)
-            worlds.append(world)
+                world = self.backend.step(control)
+            except Exception as error:  # noqa: BLE001 - any simulator fault fails only this episode
+                _drop_backend(self.spec)
+                self.fail(f"simulator_error: {type(error).__name__}: {error}")
+                return
+            self.history.append(world)
+            self.worlds.append(world)
             if _at_fault_collision(world):
-                termination = "at_fault_collision"
-                break
-            if world.route.station(world.ego.xy) >= route_length - ROUTE_END_MARGIN:
-                termination = "route_completed"
-                break
-        meta = dict(meta, termination=termination, failure=failure, dt=spec.dt)
-        return Trace.from_worlds(worlds, plans, meta)
+                self.termination = "at_fault_collision"
+            elif world.route.station(world.ego.xy) >= self.route_length - ROUTE_END_MARGIN:
+                self.termination = "route_completed"
+            elif len(self.worlds) > self.spec.n_steps:
+                self.termination = "time_limit"
+            if self.done:
+                return
+
+    def trace(self, meta: dict[str, Any]) -> Trace:
+        meta = dict(meta, termination=self.termination, failure=self.failure, dt=self.spec.dt)
+        return Trace.from_worlds(self.worlds, self.plans, meta)
 
 
-class SimulatorError(Exception):
-    pass
+class EpisodeRunner:
+    """Plays one agent on one scenario and returns the recorded Trace."""
+
+    def __init__(self, agent: Agent, spec: ScenarioSpec) -> None:
+        self.agent = agent
+        self.loop = ClosedLoop(spec, agent.inputs)
+
+    def run(self, seed: int, meta: dict[str, Any]) -> Trace:
+        loop = self.loop
+        self.agent.reset(loop.spec, seed)
+        loop.reset(seed)
+        while not loop.done:
+            started = time.perf_counter()
+            try:
+                action = self.agent.act(loop.observe())
+            except Exception as error:  # noqa: BLE001 - a broken agent fails its episode only
+                loop.fail(f"agent_error: {type(error).__name__}: {error}")
+                meta["traceback"] = traceback.format_exc(limit=5)
+                break
+            try:
+                loop.apply(action, 1000.0 * (time.perf_counter() - started))
+            except InvalidAction as error:
+                loop.fail(f"invalid_action: {error}")
+        return loop.trace(meta)
 
 
 def _at_fault_collision(world: World) -> bool:
@@ -176,8 +208,16 @@ def _at_fault_collision(world: World) -> bool:
         return False
     ego = np.array([getattr(world.ego, f) for f in EGO_FIELDS])
     collisions = classify_collisions(
-        world.step, ego, agents.ids, agents.xy, agents.heading, agents.speed, agents.length, agents.width,
-        agents.kind, world.lanes,
+        world.step,
+        ego,
+        agents.ids,
+        agents.xy,
+        agents.heading,
+        agents.speed,
+        agents.length,
+        agents.width,
+        agents.kind,
+        world.lanes,
     )
     return any(c.at_fault and not c.static_object for c in collisions)
 
@@ -241,8 +281,9 @@ def run_episode(job: Job, save_traces: str | None = None) -> dict[str, Any]:
     return record
 
 
-def iter_results(jobs: Iterable[Job], workers: int = 1, executor: str = "process",
-                 save_traces: str | None = None) -> Iterator[dict[str, Any]]:
+def iter_results(
+    jobs: Iterable[Job], workers: int = 1, executor: str = "process", save_traces: str | None = None
+) -> Iterator[dict[str, Any]]:
     """Run jobs, yielding each result record as soon as its episode finishes (completion order)."""
     jobs = list(jobs)
     if executor == "serial" or workers <= 1:
@@ -260,6 +301,3 @@ def iter_results(jobs: Iterable[Job], workers: int = 1, executor: str = "process
 
 def job_key(record: dict[str, Any]) -> tuple[str, str, int]:
     return (record["agent"], record["scenario"], int(record["seed"]))
-
-
-

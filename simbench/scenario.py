@@ -82,7 +82,10 @@ def spec_from_dict(data: Any, source: str) -> ScenarioSpec:
     if "speed_range" in values:
         rng = values["speed_range"]
         _check(
-            isinstance(rng, list) and len(rng) == 2 and all(isinstance(v, (int, float)) for v in rng) and 0 <= rng[0] < rng[1],
+            isinstance(rng, list)
+            and len(rng) == 2
+            and all(isinstance(v, (int, float)) for v in rng)
+            and 0 <= rng[0] < rng[1],
             source,
             "speed_range",
             "must be [min, max] m/s with 0 <= min < max",
@@ -91,7 +94,12 @@ def spec_from_dict(data: Any, source: str) -> ScenarioSpec:
     if "command" in values:
         _check(values["command"] in COMMANDS, source, "command", f"must be one of {', '.join(COMMANDS)}")
     if values.get("ego_speed") is not None:
-        _check(isinstance(values["ego_speed"], (int, float)) and values["ego_speed"] >= 0, source, "ego_speed", "must be >= 0")
+        _check(
+            isinstance(values["ego_speed"], (int, float)) and values["ego_speed"] >= 0,
+            source,
+            "ego_speed",
+            "must be >= 0",
+        )
     for name in ("road", "traffic"):
         _check(isinstance(values.get(name, {}), dict), source, name, "must be a mapping")
     return ScenarioSpec(**values, source=source)

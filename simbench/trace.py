@@ -104,8 +104,19 @@ class Trace:
         arrays: dict[str, np.ndarray] = {
             name: getattr(self, name)
             for name in (
-                "t", "ego", "agent_ids", "agent_xy", "agent_heading", "agent_velocity", "agent_length",
-                "agent_width", "agent_kind", "signals", "plan_steps", "plan_poses", "plan_latency_ms",
+                "t",
+                "ego",
+                "agent_ids",
+                "agent_xy",
+                "agent_heading",
+                "agent_velocity",
+                "agent_length",
+                "agent_width",
+                "agent_kind",
+                "signals",
+                "plan_steps",
+                "plan_poses",
+                "plan_latency_ms",
             )
         }
         if self.plan_modes is not None:
@@ -113,7 +124,9 @@ class Trace:
         arrays["lane_points"] = np.concatenate(lanes.centerlines)
         arrays["lane_offsets"] = np.cumsum([0] + [len(c) for c in lanes.centerlines])
         arrays["lane_widths"], arrays["lane_types"], arrays["lane_speed_limits"] = (
-            lanes.widths, lanes.types, lanes.speed_limits
+            lanes.widths,
+            lanes.types,
+            lanes.speed_limits,
         )
         header = {
             "meta": self.meta,

@@ -62,7 +62,9 @@ class RampMergeEnv(_HarnessScene, MergeGenericEnv):
             longitudinal = ego_longitudinal + 30.0 - i * spacing + self.np_random.uniform(-3.0, 3.0)
             if longitudinal < 0:
                 break
-            vehicle = IDMVehicle(self.road, ramp.position(longitudinal, 0.0), speed=18.0 + self.np_random.uniform(-2, 2))
+            vehicle = IDMVehicle(
+                self.road, ramp.position(longitudinal, 0.0), speed=18.0 + self.np_random.uniform(-2, 2)
+            )
             vehicle.target_speed = 28.0 + self.np_random.uniform(-2, 2)
             self.road.vehicles.append(vehicle)
 
@@ -130,8 +132,9 @@ def _bridge(line_from: np.ndarray, line_to: np.ndarray, n_points: int = 10) -> n
     m0 = scale * np.array([np.cos(_heading(line_from, -1)), np.sin(_heading(line_from, -1))])
     m1 = scale * np.array([np.cos(_heading(line_to, 0)), np.sin(_heading(line_to, 0))])
     u = np.linspace(0.0, 1.0, n_points)[:, None]
-    return ((2 * u**3 - 3 * u**2 + 1) * p0 + (u**3 - 2 * u**2 + u) * m0 + (-2 * u**3 + 3 * u**2) * p1
-            + (u**3 - u**2) * m1)
+    return (
+        (2 * u**3 - 3 * u**2 + 1) * p0 + (u**3 - 2 * u**2 + u) * m0 + (-2 * u**3 + 3 * u**2) * p1 + (u**3 - u**2) * m1
+    )
 
 
 class HighwayBackend:
@@ -186,8 +189,14 @@ class HighwayBackend:
             env.controlled_vehicles = [ego]
         ego.on_state_update()
         self.ego_vehicle = ego
-        self.ego = EgoState(float(ego.position[0]), float(ego.position[1]), float(ego.heading), float(speed),
-                            length=ego.LENGTH, width=ego.WIDTH)
+        self.ego = EgoState(
+            float(ego.position[0]),
+            float(ego.position[1]),
+            float(ego.heading),
+            float(speed),
+            length=ego.LENGTH,
+            width=ego.WIDTH,
+        )
 
     def _build_lane_map(self) -> tuple[LaneMap, list[tuple[str, str, int]]]:
         keys, lines, widths, types, limits = [], [], [], [], []
@@ -315,13 +324,21 @@ class HighwayBackend:
                 velocity=np.stack([speed * np.cos(heading), speed * np.sin(heading)], axis=-1),
                 length=np.array([v.LENGTH for v in others], dtype=float),
                 width=np.array([v.WIDTH for v in others], dtype=float),
-                kind=np.array([AgentKind.STATIC if isinstance(v, Obstacle) else AgentKind.VEHICLE for v in others], np.int8),
+                kind=np.array(
+                    [AgentKind.STATIC if isinstance(v, Obstacle) else AgentKind.VEHICLE for v in others], np.int8
+                ),
             )
         else:
             agents = Agents.empty()
         return World(
-            t=self.t, step=self.step_index, ego=self.ego, agents=agents, lanes=self.lanes, route=self.route,
-            signals=self.signals, speed_range=self.spec.speed_range,
+            t=self.t,
+            step=self.step_index,
+            ego=self.ego,
+            agents=agents,
+            lanes=self.lanes,
+            route=self.route,
+            signals=self.signals,
+            speed_range=self.spec.speed_range,
         )
 
     def close(self) -> None:

@@ -110,7 +110,9 @@ class BevRenderer:
         red = np.nonzero(world.signals == Signal.RED)[0]
         if len(red):
             stop_lines = [world.lanes.centerlines[i][-2:] for i in red]
-            pixels = [np.round(self.to_pixels(to_local(line, ego.xy, ego.heading))).astype(np.int32) for line in stop_lines]
+            pixels = [
+                np.round(self.to_pixels(to_local(line, ego.xy, ego.heading))).astype(np.int32) for line in stop_lines
+            ]
             cv2.polylines(raster[8], pixels, False, 255, max(1, int(round(2.0 / cfg.resolution))))
         return raster
 

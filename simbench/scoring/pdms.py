@@ -62,13 +62,22 @@ def no_collision(trace: Trace) -> tuple[float, list]:
     seen: set[int] = set()
     collisions = []
     ego_corners = box_corners(*(trace.ego[:, i] for i in (0, 1, 2, 7, 8)))
-    agent_corners = box_corners(trace.agent_xy[..., 0], trace.agent_xy[..., 1], trace.agent_heading,
-                                trace.agent_length, trace.agent_width)
+    agent_corners = box_corners(
+        trace.agent_xy[..., 0], trace.agent_xy[..., 1], trace.agent_heading, trace.agent_length, trace.agent_width
+    )
     touching = trace.agent_valid & boxes_overlap(ego_corners[:, None], agent_corners)
     for step in np.nonzero(touching.any(axis=1))[0]:
         for c in classify_collisions(
-            int(step), trace.ego[step], trace.agent_ids[step], trace.agent_xy[step], trace.agent_heading[step],
-            speed[step], trace.agent_length[step], trace.agent_width[step], trace.agent_kind[step], trace.lanes,
+            int(step),
+            trace.ego[step],
+            trace.agent_ids[step],
+            trace.agent_xy[step],
+            trace.agent_heading[step],
+            speed[step],
+            trace.agent_length[step],
+            trace.agent_width[step],
+            trace.agent_kind[step],
+            trace.lanes,
         ):
             if c.agent_id not in seen:
                 seen.add(c.agent_id)
@@ -82,8 +91,9 @@ def drivable_area_compliance(trace: Trace, off_road: np.ndarray) -> float:
     return 0.0 if off_road.any() else 1.0
 
 
-def time_to_collision(trace: Trace, multiple_lanes: np.ndarray, off_road: np.ndarray, in_junction: np.ndarray
-                      ) -> tuple[float, float | None]:
+def time_to_collision(
+    trace: Trace, multiple_lanes: np.ndarray, off_road: np.ndarray, in_junction: np.ndarray
+) -> tuple[float, float | None]:
     """TTC: project the ego box along its heading at constant speed by 0, 0.3, 0.6, 0.9 s and intersect with
     the agents' recorded boxes then. Counts if the other is ahead (< 30 deg) or, while the ego spans lanes /
     is off-road / in a junction, if it is not behind. Returns (TTC, time of the first violation)."""
@@ -99,11 +109,17 @@ def time_to_collision(trace: Trace, multiple_lanes: np.ndarray, off_road: np.nda
         later = now + offset
         moving = speed[now] >= TTC_MIN_SPEED
         travel = speed[now] * horizon
-        ego_corners = box_corners(x[now] + travel * np.cos(heading[now]), y[now] + travel * np.sin(heading[now]),
-                                  heading[now], length[now], width[now])
+        ego_corners = box_corners(
+            x[now] + travel * np.cos(heading[now]),
+            y[now] + travel * np.sin(heading[now]),
+            heading[now],
+            length[now],
+            width[now],
+        )
         xy = trace.agent_xy[later]
-        corners = box_corners(xy[..., 0], xy[..., 1], trace.agent_heading[later], trace.agent_length[later],
-                              trace.agent_width[later])
+        corners = box_corners(
+            xy[..., 0], xy[..., 1], trace.agent_heading[later], trace.agent_length[later], trace.agent_width[later]
+        )
         hit = trace.agent_valid[later] & boxes_overlap(ego_corners[:, None], corners)
         ego_xy = np.stack([x[now], y[now]], -1)[:, None]
         bearing = bearing_from_ego(ego_xy, heading[now][:, None], xy)
@@ -135,7 +151,8 @@ def comfort(trace: Trace) -> tuple[float, float]:
     yaw_accel = _savgol(heading, dt, 15, deriv=2)
     b = COMFORT_BOUNDS
     ok = (
-        (lon_accel > b["min_lon_accel"]) & (lon_accel < b["max_lon_accel"])
+        (lon_accel > b["min_lon_accel"])
+        & (lon_accel < b["max_lon_accel"])
         & (np.abs(lat_accel) < b["max_abs_lat_accel"])
         & (np.abs(jerk) < b["max_abs_jerk"])
         & (np.abs(lon_jerk) < b["max_abs_lon_jerk"])
