@@ -33,6 +33,7 @@ from simbench.world import AgentKind, Agents, Command, EgoState, LaneMap, LaneTy
 NETWORK_DIR = SCENARIO_DIR / "sumo"
 EGO_ID = "ego"
 EGO_TYPE = "simbench_ego"
+EGO_LENGTH, EGO_WIDTH = 5.0, 2.0
 SUMO_ERRORS = (libsumo.TraCIException, libsumo.FatalTraCIError)
 _VEHICLE_VARS = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED, tc.VAR_LENGTH, tc.VAR_WIDTH)
 _ROAD_KEYS = {"ego_route", "ego_depart_pos"}
@@ -256,13 +257,13 @@ class SumoBackend:
         edges = routes.get(command, next(iter(routes.values())))
         route_lane_ids = _route_lanes(self.network, edges, command)
         self.route = self._build_route(route_lane_ids)
-        start_lane = self.lanes.ids.index(route_lane_ids[0])
-        depart_pos = float(self.spec.road.get("ego_depart_pos", 20.0))
-        ego = EgoState(0.0, 0.0, 0.0, 0.0)
+        start_lane = self.network.lane_index[route_lane_ids[0]]
+        depart_pos = float(self.spec.road.get("ego_depart_pos", 20.0))  # of the front bumper, as SUMO counts
         (center,), (heading,) = interpolate_polyline(self.lanes.centerlines[start_lane],
-                                                     np.array([depart_pos - 0.5 * ego.length]))
+                                                     np.array([depart_pos - 0.5 * EGO_LENGTH]))
         speed = self.spec.ego_speed if self.spec.ego_speed is not None else float(self.lanes.speed_limits[start_lane])
-        self.ego = EgoState(float(center[0]), float(center[1]), float(heading), float(speed))
+        self.ego = EgoState(float(center[0]), float(center[1]), float(heading), float(speed), length=EGO_LENGTH,
+                            width=EGO_WIDTH)
         departures = plan_traffic(self.network, self.spec.traffic, self.spec.duration_s + 1.0, rng,
                                   route_lane_ids[0], depart_pos)
         try:
@@ -310,7 +311,8 @@ class SumoBackend:
         libsumo.vehicletype.setLength(EGO_TYPE, self.ego.length)
         libsumo.vehicletype.setWidth(EGO_TYPE, self.ego.width)
         libsumo.route.add(EGO_ID, list(edges))
-        libsumo.vehicle.add(EGO_ID, EGO_ID, typeID=EGO_TYPE, depart="now", departLane=str(int(lane_id.rsplit("_", 1)[1])),
+        lane = self.network.net.getLane(lane_id)
+        libsumo.vehicle.add(EGO_ID, EGO_ID, typeID=EGO_TYPE, depart="now", departLane=str(lane.getIndex()),
                             departPos=str(depart_pos), departSpeed=str(self.ego.speed))
         libsumo.vehicle.setSpeedMode(EGO_ID, 0)
         libsumo.vehicle.setLaneChangeMode(EGO_ID, 0)
@@ -322,7 +324,7 @@ class SumoBackend:
         self.signals = np.full(len(self.lanes), Signal.NONE, dtype=np.int8)
         for tls in libsumo.trafficlight.getIDList():
             links = libsumo.trafficlight.getControlledLinks(tls)
-            self._tls_links[tls] = np.array([self.lanes.ids.index(link[0][0]) if link else -1 for link in links])
+            self._tls_links[tls] = np.array([self.network.lane_index[link[0][0]] if link else -1 for link in links])
             libsumo.trafficlight.subscribe(tls, [tc.TL_RED_YELLOW_GREEN_STATE])
         self._tls_states: dict[str, str] = {}
 
@@ -345,7 +347,7 @@ class SumoBackend:
         return np.where(best == 127, Signal.NONE, best).astype(np.int8)
 
     def _build_route(self, lane_ids: list[str]) -> Route:
-        route = Route.from_lanes(self.lanes, tuple(self.lanes.ids.index(i) for i in lane_ids), Command.STRAIGHT)
+        route = Route.from_lanes(self.lanes, tuple(self.network.lane_index[i] for i in lane_ids), Command.STRAIGHT)
         start, end = np.diff(route.centerline[:2], axis=0)[0], np.diff(route.centerline[-2:], axis=0)[0]
         turn = wrap_angle(np.arctan2(end[1], end[0]) - np.arctan2(start[1], start[0]))
         cmd = Command.LEFT if turn > np.pi / 4 else Command.RIGHT if turn < -np.pi / 4 else Command.STRAIGHT
