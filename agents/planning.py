@@ -200,7 +200,7 @@ def idm_rollout(
         free = np.where(
             ratio <= 1.0,
             1.0 - ratio**params.delta,
-            -(params.comfort_decel / params.max_accel) * (1.0 - ratio ** (-exponent)),
+            -(params.comfort_decel / params.max_accel) * (1.0 - np.maximum(ratio, 1.0) ** (-exponent)),
         )
         if np.isfinite(gap0):
             gap = gap0 + leader_speed * t - (s - path.ego_station)

@@ -292,8 +292,11 @@ def iter_results(
         return
     if executor != "process":
         raise ValueError(f"unknown executor {executor!r}")
-    # spawn, not fork: each worker gets a clean interpreter (libsumo, highway-env class state).
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+    # forkserver, not fork: workers start from a clean server process that has imported the harness
+    # (fast start) but never held a simulation (libsumo allows one per process).
+    context = get_context("forkserver")
+    context.set_forkserver_preload(["simbench.runner", "simbench.backends.highway", "agents.pdm_closed"])
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
         futures = [pool.submit(run_episode, job, save_traces) for job in jobs]
         for future in as_completed(futures):
             yield future.result()

@@ -48,10 +48,17 @@ def intersection() -> SumoBackend:
 def fingerprint(world: World) -> np.ndarray:
     ego = world.ego
     agents = world.agents
-    return np.concatenate([
-        [world.t, ego.x, ego.y, ego.heading, ego.speed], agents.ids, agents.xy.ravel(), agents.heading,
-        agents.velocity.ravel(), agents.length, world.signals,
-    ])
+    return np.concatenate(
+        [
+            [world.t, ego.x, ego.y, ego.heading, ego.speed],
+            agents.ids,
+            agents.xy.ravel(),
+            agents.heading,
+            agents.velocity.ravel(),
+            agents.length,
+            world.signals,
+        ]
+    )
 
 
 def rollout(backend: SumoBackend, seed: int, steps: int = 50) -> list[np.ndarray]:
@@ -111,7 +118,13 @@ def test_world_geometry(name: str, request: pytest.FixtureRequest) -> None:
 
 def test_merge_route_and_intersection_commands(merge: SumoBackend, intersection: SumoBackend) -> None:
     route = merge.reset(0).route
-    assert [merge.lanes.ids[i] for i in route.lanes] == ["ramp_0", ":merge_0_0", "hw_acc_0", ":lane_drop_0_0", "hw_out_0"]
+    assert [merge.lanes.ids[i] for i in route.lanes] == [
+        "ramp_0",
+        ":merge_0_0",
+        "hw_acc_0",
+        ":lane_drop_0_0",
+        "hw_out_0",
+    ]
     assert route.command == Command.STRAIGHT
     exits = {Command.LEFT: "w_out", Command.STRAIGHT: "n_out", Command.RIGHT: "e_out"}
     seen = set()

@@ -76,7 +76,9 @@ def network_file(map_name: str) -> Path:
     try:
         subprocess.run(
             [sumolib.checkBinary("netconvert"), "-c", str(configs[0]), "-o", tmp],
-            check=True, capture_output=True, text=True,
+            check=True,
+            capture_output=True,
+            text=True,
         )
         os.replace(tmp, target)
     except subprocess.CalledProcessError as error:
@@ -104,16 +106,26 @@ def load_network(map_name: str) -> Network:
     path = network_file(map_name)
     if path not in _networks:
         net = sumolib.net.readNet(str(path), withInternal=True)
-        lanes = [lane for edge in net.getEdges(withInternal=True) if edge.getFunction() in ("", "internal")
-                 for lane in edge.getLanes()]
+        lanes = [
+            lane
+            for edge in net.getEdges(withInternal=True)
+            if edge.getFunction() in ("", "internal")
+            for lane in edge.getLanes()
+        ]
         lane_index = {lane.getID(): i for i, lane in enumerate(lanes)}
         successors = []
         for lane in lanes:
             # A connection through a junction leads into its internal (via) lane, not past it.
             targets = (conn.getViaLaneID() or conn.getToLane().getID() for conn in lane.getOutgoing())
             successors.append(tuple(dict.fromkeys(lane_index[t] for t in targets if t in lane_index)))
-        types = [LaneType.JUNCTION if lane.getEdge().getFunction() == "internal"
-                 else LaneType.RAMP if lane.getParam("simbench.type") == "ramp" else LaneType.ROAD for lane in lanes]
+        types = [
+            LaneType.JUNCTION
+            if lane.getEdge().getFunction() == "internal"
+            else LaneType.RAMP
+            if lane.getParam("simbench.type") == "ramp"
+            else LaneType.ROAD
+            for lane in lanes
+        ]
         lane_map = LaneMap(
             ids=tuple(lane_index),
             centerlines=tuple(np.array(lane.getShape(), dtype=float) for lane in lanes),
@@ -166,8 +178,9 @@ def _edge_depths(net: Any) -> dict[str, int]:
     return depth
 
 
-def plan_traffic(network: Network, traffic: dict[str, Any], duration: float, rng: np.random.Generator,
-                 ego_lane: str, ego_pos: float) -> list[Departure]:
+def plan_traffic(
+    network: Network, traffic: dict[str, Any], duration: float, rng: np.random.Generator, ego_lane: str, ego_pos: float
+) -> list[Departure]:
     """Vehicles spread along every lane at t=0 (so traffic is present from the start) plus Poisson
     arrivals at the network's entry lanes for the rest of the episode.
 
@@ -201,8 +214,10 @@ def plan_traffic(network: Network, traffic: dict[str, Any], duration: float, rng
     placed.sort(key=lambda item: (-item[0], -item[1]))
     departures = [(0.0, lane, round(pos, 2)) for _, pos, lane in placed]
     departures += [(round(depart, 1), lane, None) for depart, lane in arrivals]
-    return [Departure(f"v{i}", _random_route(net, lane, rng, turn_weights), depart, lane.getIndex(), pos)
-            for i, (depart, lane, pos) in enumerate(departures)]
+    return [
+        Departure(f"v{i}", _random_route(net, lane, rng, turn_weights), depart, lane.getIndex(), pos)
+        for i, (depart, lane, pos) in enumerate(departures)
+    ]
 
 
 def _route_lanes(network: Network, edges: tuple[str, ...], command: str) -> list[str]:
@@ -210,8 +225,11 @@ def _route_lanes(network: Network, edges: tuple[str, ...], command: str) -> list
     in the leftmost lane that can make the turn, everything else in the rightmost."""
     net = network.net
     first = net.getEdge(edges[0])
-    lanes = [lane for lane in first.getLanes()
-             if len(edges) == 1 or any(conn.getTo().getID() == edges[1] for conn in lane.getOutgoing())]
+    lanes = [
+        lane
+        for lane in first.getLanes()
+        if len(edges) == 1 or any(conn.getTo().getID() == edges[1] for conn in lane.getOutgoing())
+    ]
     if not lanes:
         raise UserError(f"sumo ego_route {list(edges)}: edge {edges[0]} has no connection to {edges[1]}")
     lane = lanes[-1] if command == "left" else lanes[0]
@@ -232,8 +250,10 @@ def _route_lanes(network: Network, edges: tuple[str, ...], command: str) -> list
 def _check_keys(spec: ScenarioSpec, name: str, given: dict[str, Any], known: set[str]) -> None:
     unknown = sorted(set(given) - known)
     if unknown:
-        raise UserError(f"{spec.source or spec.name}: field '{name}': unknown key(s) {', '.join(unknown)}; "
-                        f"valid keys are: {', '.join(sorted(known))}")
+        raise UserError(
+            f"{spec.source or spec.name}: field '{name}': unknown key(s) {', '.join(unknown)}; "
+            f"valid keys are: {', '.join(sorted(known))}"
+        )
 
 
 class SumoBackend:
@@ -259,21 +279,28 @@ class SumoBackend:
         self.route = self._build_route(route_lane_ids)
         start_lane = self.network.lane_index[route_lane_ids[0]]
         depart_pos = float(self.spec.road.get("ego_depart_pos", 20.0))  # of the front bumper, as SUMO counts
-        (center,), (heading,) = interpolate_polyline(self.lanes.centerlines[start_lane],
-                                                     np.array([depart_pos - 0.5 * EGO_LENGTH]))
+        (center,), (heading,) = interpolate_polyline(
+            self.lanes.centerlines[start_lane], np.array([depart_pos - 0.5 * EGO_LENGTH])
+        )
         speed = self.spec.ego_speed if self.spec.ego_speed is not None else float(self.lanes.speed_limits[start_lane])
-        self.ego = EgoState(float(center[0]), float(center[1]), float(heading), float(speed), length=EGO_LENGTH,
-                            width=EGO_WIDTH)
-        departures = plan_traffic(self.network, self.spec.traffic, self.spec.duration_s + 1.0, rng,
-                                  route_lane_ids[0], depart_pos)
+        self.ego = EgoState(
+            float(center[0]), float(center[1]), float(heading), float(speed), length=EGO_LENGTH, width=EGO_WIDTH
+        )
+        departures = plan_traffic(
+            self.network, self.spec.traffic, self.spec.duration_s + 1.0, rng, route_lane_ids[0], depart_pos
+        )
         try:
             self._start(seed)
             self._add_ego(edges, route_lane_ids[0], depart_pos)
             for departure in departures:
                 libsumo.route.add(departure.vehicle, list(departure.edges))
                 libsumo.vehicle.add(
-                    departure.vehicle, departure.vehicle, depart=str(departure.depart), departLane=str(departure.lane),
-                    departPos="base" if departure.pos is None else str(departure.pos), departSpeed="max",
+                    departure.vehicle,
+                    departure.vehicle,
+                    depart=str(departure.depart),
+                    departLane=str(departure.lane),
+                    departPos="base" if departure.pos is None else str(departure.pos),
+                    departSpeed="max",
                 )
             placed = {departure.vehicle for departure in departures if departure.pos is not None}
             self._setup_signals()
@@ -297,11 +324,27 @@ class SumoBackend:
             _active._shutdown()
         elif libsumo.isLoaded():  # left open by someone else in this process
             libsumo.close()
-        libsumo.start([
-            "sumo", "-n", str(self.network.path), "--seed", str(int(seed)), "--step-length", str(self.spec.dt),
-            "--collision.action", "none", "--collision.check-junctions", "true", "--time-to-teleport", "-1",
-            "--no-step-log", "true", "--no-warnings", "true",
-        ])
+        libsumo.start(
+            [
+                "sumo",
+                "-n",
+                str(self.network.path),
+                "--seed",
+                str(int(seed)),
+                "--step-length",
+                str(self.spec.dt),
+                "--collision.action",
+                "none",
+                "--collision.check-junctions",
+                "true",
+                "--time-to-teleport",
+                "-1",
+                "--no-step-log",
+                "true",
+                "--no-warnings",
+                "true",
+            ]
+        )
         _active = self
         self._running = True
 
@@ -312,8 +355,15 @@ class SumoBackend:
         libsumo.vehicletype.setWidth(EGO_TYPE, self.ego.width)
         libsumo.route.add(EGO_ID, list(edges))
         lane = self.network.net.getLane(lane_id)
-        libsumo.vehicle.add(EGO_ID, EGO_ID, typeID=EGO_TYPE, depart="now", departLane=str(lane.getIndex()),
-                            departPos=str(depart_pos), departSpeed=str(self.ego.speed))
+        libsumo.vehicle.add(
+            EGO_ID,
+            EGO_ID,
+            typeID=EGO_TYPE,
+            depart="now",
+            departLane=str(lane.getIndex()),
+            departPos=str(depart_pos),
+            departSpeed=str(self.ego.speed),
+        )
         libsumo.vehicle.setSpeedMode(EGO_ID, 0)
         libsumo.vehicle.setLaneChangeMode(EGO_ID, 0)
         self._place_ego(self.ego)
@@ -333,8 +383,10 @@ class SumoBackend:
 
         A new array only when a light changed, so earlier Worlds keep their own signals.
         """
-        states = {tls: values[tc.TL_RED_YELLOW_GREEN_STATE]
-                  for tls, values in libsumo.trafficlight.getAllSubscriptionResults().items()}
+        states = {
+            tls: values[tc.TL_RED_YELLOW_GREEN_STATE]
+            for tls, values in libsumo.trafficlight.getAllSubscriptionResults().items()
+        }
         if states == self._tls_states:
             return self.signals
         self._tls_states = states
@@ -375,8 +427,15 @@ class SumoBackend:
         """moveToXY takes the front bumper and a navigational angle (degrees, 0 = north, clockwise)."""
         half = 0.5 * ego.length
         angle = (90.0 - math.degrees(ego.heading)) % 360.0
-        libsumo.vehicle.moveToXY(EGO_ID, "", -1, ego.x + half * math.cos(ego.heading),
-                                 ego.y + half * math.sin(ego.heading), angle, keepRoute=2)
+        libsumo.vehicle.moveToXY(
+            EGO_ID,
+            "",
+            -1,
+            ego.x + half * math.cos(ego.heading),
+            ego.y + half * math.sin(ego.heading),
+            angle,
+            keepRoute=2,
+        )
         libsumo.vehicle.setSpeed(EGO_ID, ego.speed)
 
     def _subscribe_departed(self) -> None:
@@ -387,8 +446,12 @@ class SumoBackend:
     def _world(self) -> World:
         results = libsumo.vehicle.getAllSubscriptionResults()  # traffic only: the ego is not subscribed
         if results:
-            rows = np.array([(*r[tc.VAR_POSITION], r[tc.VAR_ANGLE], r[tc.VAR_SPEED], r[tc.VAR_LENGTH], r[tc.VAR_WIDTH])
-                             for r in results.values()])
+            rows = np.array(
+                [
+                    (*r[tc.VAR_POSITION], r[tc.VAR_ANGLE], r[tc.VAR_SPEED], r[tc.VAR_LENGTH], r[tc.VAR_WIDTH])
+                    for r in results.values()
+                ]
+            )
             heading = np.radians(90.0 - rows[:, 2])
             direction = np.stack([np.cos(heading), np.sin(heading)], axis=-1)
             agents = Agents(
@@ -403,8 +466,14 @@ class SumoBackend:
         else:
             agents = Agents.empty()
         return World(
-            t=self.t, step=self.step_index, ego=self.ego, agents=agents, lanes=self.lanes, route=self.route,
-            signals=self.signals, speed_range=self.spec.speed_range,
+            t=self.t,
+            step=self.step_index,
+            ego=self.ego,
+            agents=agents,
+            lanes=self.lanes,
+            route=self.route,
+            signals=self.signals,
+            speed_range=self.spec.speed_range,
         )
 
     def _shutdown(self) -> None:

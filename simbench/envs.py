@@ -1,0 +1,171 @@
+"""Gymnasium environments: one per shipped scenario (``simbench/Merge-v0`` ...), running the harness's loop.
+
+Observation ``structured`` (a Dict of the teacher's tensors), ``bev`` (the student's
+uint8 raster) or ``dict`` (both).  Action ``trajectory`` (8 poses x (x, y, heading)
+in the ego frame, followed by the tracker) or ``control`` (acceleration, steering,
+held for one replanning period).  One env step is one replanning period.
+
+Reward (dense, from the scorer's terms, per step):
+    r = NC * DAC * (5 * progress + 5 * ttc_ok + 2 * comfortable) / 12
+with progress = metres along the route / (max speed * period), ttc_ok from a
+constant-velocity projection at 0.3 / 0.6 / 0.9 s, comfortable = the step's
+longitudinal acceleration inside the comfort bounds.  An at-fault collision or
+leaving the road ends the episode with reward 0 for that step.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from simbench.control import PLAN_STEPS, Control, Plan
+from simbench.geometry import box_corners, boxes_overlap
+from simbench.observe.bev import CHANNELS, BevConfig
+from simbench.observe.structured import AGENT_FEATURES, LANE_FEATURES, STATUS_DIM, StructuredConfig
+from simbench.runner import ClosedLoop
+from simbench.scenario import builtin_scenarios, load_scenario
+from simbench.scoring.collisions import bearing_from_ego
+from simbench.scoring.pdms import COMFORT_BOUNDS, TTC_AHEAD_ANGLE, WEIGHTS
+from simbench.world import World
+
+OBSERVATIONS = ("structured", "bev", "dict")
+ACTIONS = ("trajectory", "control")
+
+
+def _structured_space(config: StructuredConfig) -> spaces.Dict:
+    big = np.float32(1e4)
+    return spaces.Dict(
+        {
+            "agents": spaces.Box(-big, big, (config.max_agents, config.history, AGENT_FEATURES), np.float32),
+            "agent_mask": spaces.MultiBinary(config.max_agents),
+            "lanes": spaces.Box(-big, big, (config.max_lanes, config.lane_points, LANE_FEATURES), np.float32),
+            "lane_mask": spaces.MultiBinary((config.max_lanes, config.lane_points)),
+            "status": spaces.Box(-big, big, (STATUS_DIM,), np.float32),
+            "command": spaces.Discrete(3),
+        }
+    )
+
+
+class SimbenchEnv(gym.Env):
+    """A simbench scenario as a Gymnasium environment."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario: str = "merge", observation: str = "structured", action: str = "trajectory") -> None:
+        if observation not in OBSERVATIONS:
+            raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
+        if action not in ACTIONS:
+            raise ValueError(f"action must be one of {ACTIONS}, got {action!r}")
+        self.scenario = load_scenario(scenario)
+        self.observation_mode, self.action_mode = observation, action
+        inputs = {"structured": {"structured"}, "bev": {"bev"}, "dict": {"structured", "bev"}}[observation]
+        self.loop = ClosedLoop(self.scenario, frozenset(inputs | {"status"}))
+        bev = BevConfig()
+        bev_space = spaces.Box(0, 255, (len(CHANNELS), bev.size, bev.size), np.uint8)
+        structured_space = _structured_space(StructuredConfig())
+        if observation == "structured":
+            self.observation_space = structured_space
+        elif observation == "bev":
+            self.observation_space = bev_space
+        else:
+            self.observation_space = spaces.Dict({**structured_space.spaces, "bev": bev_space})
+        if action == "trajectory":
+            low = np.tile(np.array([-10.0, -30.0, -np.pi], np.float32), (PLAN_STEPS, 1))
+            high = np.tile(np.array([120.0, 30.0, np.pi], np.float32), (PLAN_STEPS, 1))
+            self.action_space = spaces.Box(low, high, dtype=np.float32)
+        else:
+            self.action_space = spaces.Box(np.array([-8.0, -0.6], np.float32), np.array([3.0, 0.6], np.float32))
+        self._seed = 0
+
+    def _observation(self) -> Any:
+        obs = self.loop.observe()
+        result: dict[str, Any] = {}
+        if obs.structured is not None:
+            s = obs.structured
+            result = {
+                "agents": s.agents,
+                "agent_mask": s.agent_mask.astype(np.int8),
+                "lanes": s.lanes,
+                "lane_mask": s.lane_mask.astype(np.int8),
+                "status": s.status,
+                "command": int(s.command),
+            }
+        if self.observation_mode == "bev":
+            return obs.bev
+        if obs.bev is not None:
+            result["bev"] = obs.bev
+        return result
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[Any, dict]:
+        super().reset(seed=seed)
+        if seed is None:
+            seed = int(self.np_random.integers(2**31 - 1))
+        self._seed = seed
+        world = self.loop.reset(seed)
+        self._station = world.route.station(world.ego.xy)
+        return self._observation(), {"seed": seed}
+
+    def step(self, action: np.ndarray) -> tuple[Any, float, bool, bool, dict]:
+        action = np.asarray(action, dtype=np.float64)
+        if self.action_mode == "trajectory":
+            command: Plan | Control = Plan(action.reshape(PLAN_STEPS, 3))
+        else:
+            command = Control(float(action[0]), float(action[1]))
+        self.loop.apply(command)
+        world = self.loop.world
+        reward, off_road = self._reward(world)
+        terminated = self.loop.termination in ("at_fault_collision", "route_completed", "failure") or off_road
+        truncated = self.loop.termination == "time_limit"
+        info = {"termination": self.loop.termination or ("off_road" if off_road else None)}
+        return self._observation(), reward, bool(terminated), bool(truncated and not terminated), info
+
+    def _reward(self, world: World) -> tuple[float, bool]:
+        ego = world.ego
+        off_road = not world.lanes.on_drivable_area(ego.corners()).all()
+        if off_road or self.loop.termination == "at_fault_collision":
+            return 0.0, off_road
+        station = world.route.station(ego.xy)
+        period = self.scenario.replan_every * self.scenario.dt
+        progress = float(np.clip((station - self._station) / (world.speed_range[1] * period), 0.0, 1.0))
+        self._station = station
+        comfortable = COMFORT_BOUNDS["min_lon_accel"] < ego.accel < COMFORT_BOUNDS["max_lon_accel"]
+        weighted = WEIGHTS["ep"] * progress + WEIGHTS["ttc"] * self._ttc_ok(world) + WEIGHTS["comfort"] * comfortable
+        return float(weighted / sum(WEIGHTS.values())), off_road
+
+    @staticmethod
+    def _ttc_ok(world: World) -> float:
+        ego, agents = world.ego, world.agents
+        if not len(agents) or ego.speed < 5e-3:
+            return 1.0
+        ahead = bearing_from_ego(ego.xy, ego.heading, agents.xy) < TTC_AHEAD_ANGLE
+        direction = np.array([np.cos(ego.heading), np.sin(ego.heading)])
+        for horizon in (0.3, 0.6, 0.9):
+            centre = ego.xy + ego.speed * horizon * direction
+            mine = box_corners(centre[0], centre[1], ego.heading, ego.length, ego.width)
+            xy = agents.xy + agents.velocity * horizon
+            theirs = box_corners(xy[:, 0], xy[:, 1], agents.heading, agents.length, agents.width)
+            if (boxes_overlap(mine[None], theirs) & ahead).any():
+                return 0.0
+        return 1.0
+
+
+def env_id(scenario: str) -> str:
+    """'sumo-merge' -> 'simbench/SumoMerge-v0'."""
+    return "simbench/" + "".join(part.capitalize() for part in scenario.split("-")) + "-v0"
+
+
+def register_envs() -> list[str]:
+    """Register one env per shipped scenario (idempotent); returns their ids."""
+    ids = []
+    for name in builtin_scenarios():
+        identifier = env_id(name)
+        if identifier not in gym.registry:
+            gym.register(identifier, entry_point="simbench.envs:SimbenchEnv", kwargs={"scenario": name})
+        ids.append(identifier)
+    return ids
+
+
+register_envs()

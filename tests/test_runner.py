@@ -1,0 +1,56 @@
+"""Runner: failure isolation, input declaration, determinism across executors, traces."""
+
+from __future__ import annotations
+
+import pytest
+
+from simbench.runner import Job, iter_results, run_episode
+from simbench.trace import Trace
+
+SHORT = "tests/data/merge-short.yaml"
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
+
+
+@pytest.mark.parametrize(
+    "agent, reason",
+    [
+        ("tests.agents_for_tests:RaisingAgent", "agent_error: RuntimeError: boom"),
+        ("tests.agents_for_tests:NaNAgent", "invalid_action: plan contains NaN or inf"),
+        ("tests.agents_for_tests:WrongShapeAgent", "invalid_action: plan poses must have shape (8, 3)"),
+    ],
+)
+def test_a_broken_agent_fails_only_its_episode(agent, reason):
+    records = list(iter_results([Job(agent, SHORT, 0), Job("constant-velocity", SHORT, 0)], workers=1))
+    broken, healthy = records
+    assert broken["failure"].startswith(reason)
+    assert broken["pdms"] == 0.0 and broken["termination"] == "failure"
+    assert healthy["failure"] is None and healthy["steps"] > 0
+
+
+def test_user_agent_gets_only_declared_inputs():
+    record = run_episode(Job("tests.agents_for_tests:DuckTypedAgent", SHORT, 1))
+    assert record["failure"] is None, record["failure"]
+    assert record["steps"] > 0
+
+
+def test_same_seed_same_scores_serial_and_process():
+    jobs = [Job("idm", SHORT, seed) for seed in (0, 1)]
+    serial = sorted(iter_results(jobs, workers=1, executor="serial"), key=lambda r: r["seed"])
+    parallel = sorted(iter_results(jobs, workers=2, executor="process"), key=lambda r: r["seed"])
+    for a, b in zip(serial, parallel, strict=True):
+        for key in ("pdms", "nc", "dac", "ttc", "comfort", "ep", "progress_m", "steps"):
+            assert a[key] == b[key], key
+
+
+def test_saved_trace_rescores_identically(tmp_path):
+    from simbench.scoring import score_trace
+
+    record = run_episode(Job("pdm-closed", SHORT, 2), save_traces=str(tmp_path))
+    trace = Trace.load(tmp_path / "pdm-closed" / "merge-short" / "seed2.npz")
+    assert len(trace) == record["steps"] + 1
+    assert score_trace(trace, record["reference_progress_m"]).pdms == record["pdms"]
+    assert trace.plan_modes is not None and trace.plan_poses.shape[1:] == (8, 3)
