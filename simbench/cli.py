@@ -69,7 +69,7 @@ def run(
     jobs = [Job(agent, s, seed + k) for s in scenario for k in range(episodes)]
     out.parent.mkdir(parents=True, exist_ok=True)
     records = []
-    console = Console(stderr=True)
+    console = Console(stderr=True, width=None if sys.stderr.isatty() else 160)
     names = ", ".join(spec.name for spec in specs)
     with (
         open(out, "a") as handle,
@@ -132,7 +132,7 @@ def leaderboard(
         _fail(str(error))
     if not rows:
         _fail("no episode records in the given files")
-    _print_table(rows, Console())
+    _print_table(rows, Console(width=None if sys.stdout.isatty() else 160))
     if csv:
         write_csv(rows, csv)
         typer.echo(f"wrote {csv}")

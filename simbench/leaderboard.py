@@ -26,7 +26,7 @@ COLUMNS = [
     "collision_rate",
     "at_fault_rate",
 ]
-EXTRA_COLUMNS = ["progress_m", "mean_speed", "latency_ms"]
+EXTRA_COLUMNS = ["tlc", "progress_m", "mean_speed", "latency_ms"]
 
 
 def read_results(paths: Iterable[str | Path]) -> list[dict[str, Any]]:
@@ -70,7 +70,7 @@ def _row(agent: str, scenario: str, records: list[dict[str, Any]]) -> dict[str, 
     row["collision_rate"] = _mean([float(bool(r["any_collision"])) for r in records])
     row["at_fault_rate"] = _mean([float(bool(r["at_fault_collision"])) for r in records])
     for key in EXTRA_COLUMNS:
-        row[key] = _mean([float(r.get(key) or 0.0) for r in records])
+        row[key] = _mean([float(r.get(key, 1.0 if key == "tlc" else 0.0) or 0.0) for r in records])
     return row
 
 

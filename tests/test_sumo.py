@@ -7,10 +7,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+import libsumo
 import numpy as np
 import pytest
-
-libsumo = pytest.importorskip("libsumo")
 
 from simbench.backends import sumo
 from simbench.backends.sumo import EGO_ID, SumoBackend, network_file

@@ -303,7 +303,7 @@ class SumoBackend:
                     departSpeed="max",
                 )
             placed = {departure.vehicle for departure in departures if departure.pos is not None}
-            self._setup_signals()
+            self._setup_signals(rng)
             libsumo.simulation.subscribe([tc.VAR_DEPARTED_VEHICLES_IDS])
             libsumo.simulationStep()
             for vehicle in libsumo.simulation.getPendingVehicles():
@@ -368,11 +368,17 @@ class SumoBackend:
         libsumo.vehicle.setLaneChangeMode(EGO_ID, 0)
         self._place_ego(self.ego)
 
-    def _setup_signals(self) -> None:
-        """Per traffic light, the LaneMap index of the incoming lane of each of its links."""
+    def _setup_signals(self, rng: np.random.Generator) -> None:
+        """Per traffic light, the LaneMap index of the incoming lane of each of its links; each light starts
+        at a seed-dependent point of its cycle, so the ego meets every phase across seeds."""
         self._tls_links: dict[str, np.ndarray] = {}
         self.signals = np.full(len(self.lanes), Signal.NONE, dtype=np.int8)
         for tls in libsumo.trafficlight.getIDList():
+            durations = [phase.duration for phase in libsumo.trafficlight.getAllProgramLogics(tls)[0].phases]
+            offset = float(rng.uniform(0.0, sum(durations)))
+            phase = int(np.searchsorted(np.cumsum(durations), offset, side="right"))
+            libsumo.trafficlight.setPhase(tls, phase)
+            libsumo.trafficlight.setPhaseDuration(tls, float(np.cumsum(durations)[phase] - offset))
             links = libsumo.trafficlight.getControlledLinks(tls)
             self._tls_links[tls] = np.array([self.network.lane_index[link[0][0]] if link else -1 for link in links])
             libsumo.trafficlight.subscribe(tls, [tc.TL_RED_YELLOW_GREEN_STATE])

@@ -1,6 +1,7 @@
 """The PDM score of one episode, term by term as written in DESIGN.md (NAVSIM v1.1, closed loop).
 
-PDMS = NC * DAC * (5 * TTC + 5 * EP + 2 * C) / 12, all terms in [0, 1].
+PDMS = NC * DAC * TLC * (5 * TTC + 5 * EP + 2 * C) / 12, all terms in [0, 1]
+(TLC, traffic-light compliance, is 1 on scenarios without signals).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from scipy.signal import savgol_filter
 from simbench.geometry import box_corners, boxes_overlap
 from simbench.scoring.collisions import REAR_ANGLE, bearing_from_ego, classify_collisions, lane_context
 from simbench.trace import Trace
+from simbench.world import LaneType, Signal
 
 TTC_HORIZONS_S = (0.0, 0.3, 0.6, 0.9)
 TTC_AHEAD_ANGLE = np.deg2rad(30.0)
@@ -37,6 +39,7 @@ class EpisodeScore:
     ttc: float = 0.0
     comfort: float = 0.0
     ep: float = 0.0
+    tlc: float = 0.0
     pdms: float = 0.0
     any_collision: bool = False
     at_fault_collision: bool = False
@@ -130,6 +133,24 @@ def time_to_collision(
     return 0.0, float(trace.t[min(violation_steps)] - trace.t[0])
 
 
+def traffic_light_compliance(trace: Trace) -> float:
+    """TLC: 0 if the ego's front bumper crosses the stop line (the end) of its lane into a junction while that
+    lane's signal is red; 1 otherwise, and on scenarios without signals."""
+    if not (trace.signals == Signal.RED).any():
+        return 1.0
+    x, y, heading, length = (trace.ego[:, i] for i in (0, 1, 2, 7))
+    front = np.stack([x + 0.5 * length * np.cos(heading), y + 0.5 * length * np.sin(heading)], -1)
+    member = trace.lanes.lane_membership(front)  # [T, L]
+    junction = trace.lanes.types == LaneType.JUNCTION
+    for step in range(len(trace) - 1):
+        red_lanes = np.nonzero(member[step] & (trace.signals[step] == Signal.RED) & ~junction)[0]
+        for lane in red_lanes:
+            entered = [s for s in trace.lanes.successors[lane] if member[step + 1, s]]
+            if entered and not member[step + 1, lane]:
+                return 0.0
+    return 1.0
+
+
 def _savgol(values: np.ndarray, dt: float, window: int, deriv: int = 0) -> np.ndarray:
     window = min(window, len(values))
     if window <= 2:
@@ -176,9 +197,9 @@ def ego_progress(progress: float, reference_progress: float | None) -> float:
     return float(np.clip(progress / reference_progress, 0.0, 1.0))
 
 
-def combine(nc: float, dac: float, ttc: float, ep: float, c: float) -> float:
+def combine(nc: float, dac: float, ttc: float, ep: float, c: float, tlc: float = 1.0) -> float:
     weighted = WEIGHTS["ttc"] * ttc + WEIGHTS["ep"] * ep + WEIGHTS["comfort"] * c
-    return nc * dac * weighted / sum(WEIGHTS.values())
+    return nc * dac * tlc * weighted / sum(WEIGHTS.values())
 
 
 def score_trace(trace: Trace, reference_progress: float | None) -> EpisodeScore:
@@ -203,5 +224,6 @@ def score_trace(trace: Trace, reference_progress: float | None) -> EpisodeScore:
     score.ttc, score.ttc_violation_s = time_to_collision(trace, multiple_lanes, off_road, in_junction)
     score.comfort, score.comfortable_fraction = comfort(trace)
     score.ep = ego_progress(score.progress_m, reference_progress)
-    score.pdms = combine(score.nc, score.dac, score.ttc, score.ep, score.comfort)
+    score.tlc = traffic_light_compliance(trace)
+    score.pdms = combine(score.nc, score.dac, score.ttc, score.ep, score.comfort, score.tlc)
     return score
