@@ -11,9 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from simbench.geometry import wrap_angle
+from simbench.geometry import box_corners, wrap_angle
 from simbench.scoring import pdms
-from simbench.scoring.collisions import CollisionType
+from simbench.scoring.collisions import CollisionType, lane_context
 from simbench.trace import EGO_FIELDS, Trace
 from simbench.world import AgentKind, Command, LaneMap, LaneType, Route
 
@@ -122,7 +122,14 @@ def test_rear_ended_is_not_at_fault() -> None:
     ego_x = positions(0.0, 10.0, n)
     # 15 m/s from 3 m behind the ego's rear (centre 8 m behind): contact after 0.6 s.
     other = Other(x=positions(-8.0, 15.0, n), vx=15.0)
-    result = score(make_trace(ego_x, speed=10.0, others=(other,)))
+    trace = make_trace(ego_x, speed=10.0, others=(other,))
+    nc, collisions = pdms.no_collision(trace)
+    assert [(c.agent_id, c.kind, c.at_fault, c.static_object) for c in collisions] == [
+        (100, CollisionType.REAR, False, False)
+    ]
+    assert collisions[0].step in (6, 7)  # the gap of 3 m closes at 5 m/s
+    assert nc == 1.0
+    result = score(trace)
     assert result.any_collision
     assert result.collision_types == ["rear"]
     assert not result.at_fault_collision
@@ -153,14 +160,7 @@ def _lateral_trace(ego_y: float) -> Trace:
 @pytest.mark.parametrize(
     "ego_y",
     [
-        pytest.param(
-            2.0,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="bug: lane_context counts the centre on a lane boundary as in both lanes, so an ego "
-                "centred on the boundary (y=2) is not seen as spanning two lanes",
-            ),
-        ),
+        2.0,  # centre exactly on the lane boundary
         1.5,
         2.5,
     ],
@@ -180,9 +180,6 @@ def test_lateral_collision_inside_own_lane_is_not_at_fault() -> None:
 
 
 def test_lane_context_spanning_and_off_road() -> None:
-    from simbench.geometry import box_corners
-    from simbench.scoring.collisions import lane_context
-
     centres = np.array([[10.0, 0.0], [10.0, 1.5], [10.0, 4.0], [10.0, -1.5]])
     corners = box_corners(centres[:, 0], centres[:, 1], 0.0, EGO_LENGTH, EGO_WIDTH)
     multiple, off_road, junction = lane_context(LANES, corners, centres)
@@ -200,14 +197,19 @@ def test_stopped_ego_hit_is_not_at_fault() -> None:
     assert result.nc == 1.0
 
 
-def test_static_object_collision_at_fault_is_half() -> None:
+@pytest.mark.parametrize(
+    ("kind", "length", "expected_nc"),
+    [(AgentKind.STATIC, 1.0, 0.5), (AgentKind.VEHICLE, 5.0, 0.0), (AgentKind.PEDESTRIAN, 0.6, 0.0)],
+)
+def test_stopped_track_collision_at_fault(kind: AgentKind, length: float, expected_nc: float) -> None:
+    """Driving into something standing still is at fault: 0.5 for a static object, 0 for a road user."""
     n = 20
     ego_x = positions(0.0, 10.0, n)
-    cone = Other(x=8.0, length=1.0, width=1.0, kind=AgentKind.STATIC)
-    result = score(make_trace(ego_x, speed=10.0, others=(cone,)))
+    obstacle = Other(x=8.0 + length / 2, length=length, width=1.0, kind=kind)
+    result = score(make_trace(ego_x, speed=10.0, others=(obstacle,)))
     assert result.collision_types == ["stopped_track"]
     assert result.at_fault_collision
-    assert result.nc == 0.5
+    assert result.nc == expected_nc
 
 
 def test_nc_is_min_over_collisions_and_first_contact_only() -> None:
@@ -223,12 +225,18 @@ def test_nc_is_min_over_collisions_and_first_contact_only() -> None:
 # -- DAC ---------------------------------------------------------------------------------------------------
 
 
-def test_one_corner_off_road_zeroes_dac() -> None:
+@pytest.mark.parametrize(
+    ("y", "heading"),
+    [
+        (np.full(20, -1.5), 0.0),  # right corners at y=-2.5, beyond the road edge at -2.0
+        (np.where(np.arange(20) == 10, -1.5, 0.0), 0.0),  # the same for a single step
+        (-0.5, 0.3),  # centre well inside, but turned: the rear-right corner reaches y=-2.19
+    ],
+    ids=["near-edge", "one-step", "rotated"],
+)
+def test_one_corner_off_road_zeroes_dac(y, heading: float) -> None:
     n = 20
-    ego_x = positions(0.0, 10.0, n)
-    y = np.zeros(n)
-    y[10] = -1.5  # right corners at y=-2.5, beyond the road edge at -2.0, for one step
-    result = score(make_trace(ego_x, y=y, speed=10.0))
+    result = score(make_trace(positions(0.0, 10.0, n), y=y, heading=heading, speed=10.0))
     assert result.dac == 0.0
     assert result.off_road
     assert result.pdms == 0.0
@@ -283,18 +291,24 @@ def test_ttc_car_beside_ego_in_lane_does_not_count() -> None:
     assert result.ttc_violation_s is None
 
 
-def test_ttc_car_beside_counts_while_spanning_lanes() -> None:
-    result = score(_car_beside(1.5, 3.0))
+def test_ttc_car_closing_in_beside_counts_while_spanning_lanes() -> None:
+    """Not touching now, but the projected ego meets it within 0.9 s; the ego straddles two lanes."""
+    n = 20
+    ego_x = positions(0.0, 3.0, n)
+    other_y = 1.5 + EGO_WIDTH + 0.3 - 0.5 * 0.1 * np.arange(n)  # 0.3 m gap, closing at 0.5 m/s
+    other = Other(x=ego_x - 1.0, y=other_y, vx=3.0, vy=-0.5)
+    result = score(make_trace(ego_x, y=1.5, speed=3.0, others=(other,)))
     assert result.ttc == 0.0
     assert result.ttc_violation_s == pytest.approx(0.0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="suspected bug: time_to_collision measures the bearing from the ego's current pose to the other's "
-    "future box and never drops tracks already in collision or judged not-counting at a shorter horizon "
-    "(NAVSIM v1.1 does both), so a car level with the ego counts as 'ahead' at the 0.6/0.9 s horizons",
-)
+def test_ttc_ignores_a_car_already_in_collision() -> None:
+    """As NAVSIM: once a car has touched the ego, only NC judges it."""
+    result = score(_car_beside(1.5, 3.0))
+    assert result.any_collision
+    assert result.ttc == 1.0
+
+
 def test_ttc_car_beside_at_speed_does_not_count() -> None:
     result = score(_car_beside(0.0, 10.0))
     assert result.collision_types == ["lateral"] and result.nc == 1.0  # side-swiped, not at fault
@@ -304,7 +318,7 @@ def test_ttc_car_beside_at_speed_does_not_count() -> None:
 @pytest.mark.parametrize(("speed", "expected"), [(1e-3, 1.0), (0.0, 1.0), (1e-2, 0.0)])
 def test_ttc_skipped_below_min_speed(speed: float, expected: float) -> None:
     n = 10
-    car = Other(x=4.0)  # stopped car already overlapping the ego's front
+    car = Other(x=EGO_LENGTH + 0.004)  # stopped car 4 mm ahead: the 0.9 s projection at 1 cm/s reaches it
     trace = make_trace(np.zeros(n), speed=speed, others=(car,))
     ttc = score(trace).ttc
     assert ttc == expected

@@ -34,21 +34,21 @@ class Collision:
 def lane_context(lanes: LaneMap, corners: np.ndarray, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per step: (ego spans several lanes, ego box off the drivable area, ego centre in a junction).
 
-    Spanning: a corner lies on the road but not on the ego centre's lane or a lane
-    directly continuing it - the ego straddles a lane boundary.
+    Spanning: the box is on the road but no single lane - with the lanes directly continuing
+    it - holds all four corners, i.e. the ego straddles a lane boundary.
     """
     corners = np.asarray(corners).reshape(-1, 4, 2)
     centres = np.asarray(centres).reshape(-1, 2)
     n_steps = len(centres)
     corner_member = lanes.lane_membership(corners.reshape(-1, 2)).reshape(n_steps, 4, len(lanes))
     centre_member = lanes.lane_membership(centres)
-    adjacency = np.eye(len(lanes), dtype=bool)
+    adjacency = np.eye(len(lanes), dtype=np.int32)
     for lane in range(len(lanes)):
-        adjacency[lane, list(lanes.connected(lane))] = True
-    expanded = (centre_member.astype(np.int32) @ adjacency.astype(np.int32)) > 0  # [T, L]
+        adjacency[lane, list(lanes.connected(lane))] = 1
+    in_lane_group = (corner_member.astype(np.int32) @ adjacency) > 0  # [T, 4, L]: corner on L or its neighbours
     corner_on_road = corner_member.any(axis=-1)
-    corner_on_ego_lane = (corner_member & expanded[:, None, :]).any(axis=-1)
-    multiple_lanes = (corner_on_road & ~corner_on_ego_lane).any(axis=-1)
+    grouped = in_lane_group | ~corner_on_road[..., None]  # off-road corners are DAC's business
+    multiple_lanes = corner_on_road.any(axis=-1) & ~grouped.all(axis=1).any(axis=-1)
     off_road = ~corner_on_road.all(axis=-1)
     in_junction = (centre_member & (lanes.types == LaneType.JUNCTION)[None]).any(axis=-1)
     return multiple_lanes, off_road, in_junction

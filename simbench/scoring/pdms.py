@@ -16,7 +16,7 @@ from simbench.scoring.collisions import REAR_ANGLE, bearing_from_ego, classify_c
 from simbench.trace import Trace
 from simbench.world import LaneType, Signal
 
-TTC_HORIZONS_S = (0.0, 0.3, 0.6, 0.9)
+TTC_HORIZONS_S = (0.0, 0.3, 0.6, 0.9)  # as NAVSIM; at 0 s only already-collided agents overlap, and they are skipped
 TTC_AHEAD_ANGLE = np.deg2rad(30.0)
 TTC_MIN_SPEED = 5e-3
 EP_MIN_REFERENCE_PROGRESS = 5.0  # metres
@@ -94,6 +94,22 @@ def drivable_area_compliance(trace: Trace, off_road: np.ndarray) -> float:
     return 0.0 if off_road.any() else 1.0
 
 
+def _first_contact_steps(agent_ids: np.ndarray, touching: np.ndarray) -> dict[int, int]:
+    """Agent id -> the first step its box overlaps the ego's."""
+    first: dict[int, int] = {}
+    for step, slot in zip(*np.nonzero(touching)):
+        first.setdefault(int(agent_ids[step, slot]), int(step))
+    return first
+
+
+def _already_collided(ids: np.ndarray, first_contact: dict[int, int], now: np.ndarray) -> np.ndarray:
+    """[S, N]: whether the agent in each slot had touched the ego at or before step now[s]."""
+    if not first_contact:
+        return np.zeros(ids.shape, dtype=bool)
+    steps = np.vectorize(lambda i: first_contact.get(int(i), np.iinfo(np.int64).max), otypes=[np.int64])(ids)
+    return steps <= now[:, None]
+
+
 def time_to_collision(
     trace: Trace, multiple_lanes: np.ndarray, off_road: np.ndarray, in_junction: np.ndarray
 ) -> tuple[float, float | None]:
@@ -103,6 +119,12 @@ def time_to_collision(
     x, y, heading, speed, length, width = (trace.ego[:, i] for i in (0, 1, 2, 3, 7, 8))
     relaxed = multiple_lanes | off_road | in_junction
     n_steps = len(trace)
+    ego_now = box_corners(x, y, heading, length, width)
+    agents_now = box_corners(
+        trace.agent_xy[..., 0], trace.agent_xy[..., 1], trace.agent_heading, trace.agent_length, trace.agent_width
+    )
+    touching = trace.agent_valid & boxes_overlap(ego_now[:, None], agents_now)
+    collided_ids = _first_contact_steps(trace.agent_ids, touching)
     violation_steps = []
     for horizon in TTC_HORIZONS_S:
         offset = int(round(horizon / trace.dt))
@@ -124,6 +146,8 @@ def time_to_collision(
             xy[..., 0], xy[..., 1], trace.agent_heading[later], trace.agent_length[later], trace.agent_width[later]
         )
         hit = trace.agent_valid[later] & boxes_overlap(ego_corners[:, None], corners)
+        # As NAVSIM: an agent that has already collided with the ego is the collision metric's business.
+        hit &= ~_already_collided(trace.agent_ids[later], collided_ids, now)
         ego_xy = np.stack([x[now], y[now]], -1)[:, None]
         bearing = bearing_from_ego(ego_xy, heading[now][:, None], xy)
         counts = hit & ((bearing < TTC_AHEAD_ANGLE) | (relaxed[now][:, None] & (bearing <= REAR_ANGLE)))
