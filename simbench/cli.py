@@ -138,6 +138,24 @@ def leaderboard(
         typer.echo(f"wrote {csv}")
 
 
+@app.command(context_settings={"help_option_names": ["-h", "--help"]})
+def train(
+    name: str = typer.Argument(..., help="What to train: a trainer registered under 'simbench.trainers'."),
+    config: Path = typer.Option(..., "--config", "-c", help="Training recipe (YAML) from configs/."),
+    out: Optional[Path] = typer.Option(None, help="Output folder (default: the recipe's own)."),
+) -> None:
+    """Train a learned agent from a recipe in configs/ (e.g. `simbench train teacher -c configs/teacher.yaml`)."""
+    from simbench.training import load_trainer
+
+    if not config.exists():
+        _fail(f"config file not found: {config}")
+    try:
+        trainer = load_trainer(name)
+        trainer(config, out)
+    except UserError as error:
+        _fail(str(error))
+
+
 def main() -> None:
     try:
         app()
