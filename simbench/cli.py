@@ -142,7 +142,7 @@ def leaderboard(
 def train(
     name: str = typer.Argument(..., help="What to train: a trainer registered under 'simbench.trainers'."),
     config: Path = typer.Option(..., "--config", "-c", help="Training recipe (YAML) from configs/."),
-    out: Optional[Path] = typer.Option(None, help="Output folder (default: the recipe's own)."),
+    out: Path | None = typer.Option(None, help="Output folder (default: the recipe's own)."),
 ) -> None:
     """Train a learned agent from a recipe in configs/ (e.g. `simbench train teacher -c configs/teacher.yaml`)."""
     from simbench.training import load_trainer
