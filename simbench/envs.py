@@ -24,7 +24,13 @@ from gymnasium import spaces
 from simbench.control import PLAN_STEPS, Control, Plan
 from simbench.geometry import box_corners, boxes_overlap
 from simbench.observe.bev import CHANNELS, BevConfig
-from simbench.observe.structured import AGENT_FEATURES, LANE_FEATURES, STATUS_DIM, StructuredConfig
+from simbench.observe.structured import (
+    AGENT_FEATURES,
+    EGO_HISTORY_FEATURES,
+    LANE_FEATURES,
+    STATUS_DIM,
+    StructuredConfig,
+)
 from simbench.runner import ClosedLoop
 from simbench.scenario import builtin_scenarios, load_scenario
 from simbench.scoring.collisions import bearing_from_ego
@@ -44,6 +50,7 @@ def _structured_space(config: StructuredConfig) -> spaces.Dict:
             "lanes": spaces.Box(-big, big, (config.max_lanes, config.lane_points, LANE_FEATURES), np.float32),
             "lane_mask": spaces.MultiBinary((config.max_lanes, config.lane_points)),
             "status": spaces.Box(-big, big, (STATUS_DIM,), np.float32),
+            "ego_history": spaces.Box(-big, big, (config.history, EGO_HISTORY_FEATURES), np.float32),
             "command": spaces.Discrete(3),
         }
     )
@@ -91,6 +98,7 @@ class SimbenchEnv(gym.Env):
                 "lanes": s.lanes,
                 "lane_mask": s.lane_mask.astype(np.int8),
                 "status": s.status,
+                "ego_history": s.ego_history,
                 "command": int(s.command),
             }
         if self.observation_mode == "bev":

@@ -3,6 +3,7 @@
 Agents  [N_A, T, 9]: x, y, cos(dh), sin(dh), vx, vy, length, width, valid - positions,
                      headings and velocities relative to the ego's current pose.
 Lanes   [N_L, N_P, 8]: x, y, cos, sin (direction), width, speed limit / 30, on-route, red signal.
+Ego     [T, 6]: the ego's own past poses x, y, cos, sin, speed, valid in its current frame.
 Lanes are cut into fixed-length chunks once per episode; each frame takes the N_L
 chunks nearest the ego, so the cost does not grow with the map.
 """
@@ -20,6 +21,7 @@ from simbench.world import Signal, World
 AGENT_FEATURES = 9
 LANE_FEATURES = 8
 STATUS_DIM = 10
+EGO_HISTORY_FEATURES = 6
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,7 @@ class StructuredObservation:
     lane_types: np.ndarray  # [N_L] int64 LaneType
     command: int
     status: np.ndarray  # [10] float32
+    ego_history: np.ndarray  # [T, 6] float32
 
 
 def ego_status(world: World) -> np.ndarray:
@@ -110,12 +113,24 @@ class StructuredObserver:
 
     def __call__(self, history: Sequence[World], physics_hz: float = 10.0) -> StructuredObservation:
         world = history[-1]
+        frames = self.history_frames(history, physics_hz)
         return StructuredObservation(
-            *self._agents(world, self.history_frames(history, physics_hz)),
+            *self._agents(world, frames),
             *self._lanes(world),
             command=int(world.route.command),
             status=ego_status(world),
+            ego_history=self._ego_history(world, frames),
         )
+
+    @staticmethod
+    def _ego_history(world: World, frames: list[World | None]) -> np.ndarray:
+        out = np.zeros((len(frames), EGO_HISTORY_FEATURES), dtype=np.float32)
+        ego = world.ego
+        for k, frame in enumerate(frames):
+            if frame is not None:
+                (x, y), dh = to_local(frame.ego.xy, ego.xy, ego.heading), frame.ego.heading - ego.heading
+                out[k] = (x, y, np.cos(dh), np.sin(dh), frame.ego.speed, 1.0)
+        return out
 
     def _agents(self, world: World, frames: list[World | None]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         cfg = self.config
