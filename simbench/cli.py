@@ -138,7 +138,39 @@ def leaderboard(
         typer.echo(f"wrote {csv}")
 
 
-@app.command(context_settings={"help_option_names": ["-h", "--help"]})
+@app.command()
+def collect(
+    scenario: list[str] = typer.Option(..., "--scenario", "-s", help="Scenario name or YAML path (repeatable)."),
+    episodes: int = typer.Option(20, min=1, help="Episodes per scenario (seeds seed .. seed+episodes-1)."),
+    seed: int = typer.Option(0, min=0, help="First seed (keep evaluation seeds out of training data)."),
+    out: Path = typer.Option(..., help="Dataset folder: one shard per episode plus manifest.json."),
+    expert: str = typer.Option("pdm-closed", help="The agent whose plans are the labels."),
+    noise: float = typer.Option(0.0, min=0.0, max=1.0, help="Share of episodes with control noise (recovery data)."),
+    workers: int = typer.Option(1, min=1, help="Worker processes."),
+) -> None:
+    """Roll out an expert and store 2 Hz training frames; existing shards are kept (resumable)."""
+    from rich.progress import Progress
+
+    from simbench.agent import load_agent_class
+    from simbench.collect import collect as run_collect
+    from simbench.scenario import load_scenario
+
+    try:
+        load_agent_class(expert)
+        for name in scenario:
+            load_scenario(name)
+    except UserError as error:
+        _fail(str(error))
+    with Progress() as progress:
+        task = progress.add_task("collecting episodes", total=len(scenario) * episodes)
+        manifest = run_collect(
+            list(scenario), episodes, seed, out, expert, noise, workers, progress=lambda: progress.advance(task)
+        )
+        progress.update(task, completed=len(scenario) * episodes)
+    typer.echo(f"{manifest['frames']} frames in {len(manifest['shards'])} shards under {out}")
+
+
+@app.command()
 def train(
     name: str = typer.Argument(..., help="What to train: a trainer registered under 'simbench.trainers'."),
     config: Path = typer.Option(..., "--config", "-c", help="Training recipe (YAML) from configs/."),

@@ -13,7 +13,7 @@ import os
 import time
 import traceback
 from collections import deque
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from multiprocessing import get_context
@@ -105,6 +105,8 @@ class ClosedLoop:
         self.inputs = inputs
         self.structured = StructuredObserver() if "structured" in inputs else None
         self.bev = BevRenderer() if "bev" in inputs else None
+        # Data collection injects noise into the executed control to record recoveries (None: clean).
+        self.control_noise: Callable[[Control], Control] | None = None
 
     def reset(self, seed: int) -> World:
         self.backend = _backend(self.spec)
@@ -153,6 +155,8 @@ class ClosedLoop:
         for _ in range(self.spec.replan_every):
             world = self.world
             control = self.tracker.control(world.ego, world.t) if isinstance(action, Plan) else action
+            if self.control_noise is not None:
+                control = self.control_noise(control)
             try:
                 world = self.backend.step(control)
             except Exception as error:  # noqa: BLE001 - any simulator fault fails only this episode

@@ -1,0 +1,215 @@
+"""Expert data collection for the learned planners (``simbench collect``).
+
+Rolls out an expert (default ``pdm-closed``) and stores, at 2 Hz, everything the
+teacher and the student train on: structured inputs, the BEV raster, the expert's
+plan (the label), the executed future, the agents' recorded futures, ego status,
+command and decision label.  One compressed shard per episode plus a manifest;
+an existing shard is skipped, so an interrupted collection resumes where it stopped.
+
+Recovery data: with ``noise_fraction`` > 0 that share of episodes gets bursts of
+noise in the executed control while the expert's clean plan is still the label,
+so a learner sees how to come back from states the expert never visits.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from simbench import __version__
+from simbench.agent import make_agent
+from simbench.control import PLAN_DT, PLAN_STEPS, Control, Plan
+from simbench.geometry import to_local, wrap_angle
+from simbench.runner import ClosedLoop
+from simbench.scenario import ScenarioSpec, load_scenario
+from simbench.world import Command, World
+
+DECISION_OFFSET = 2.0  # metres of lateral offset at the horizon that make a left / right decision
+FUTURE_FEATURES = 5  # x, y, heading, length, width in the current ego frame
+
+
+@dataclass(frozen=True)
+class NoiseConfig:
+    burst_every_s: float = 5.0
+    burst_length_s: float = 1.5
+    steer_std: float = 0.06  # rad
+    accel_std: float = 1.5  # m/s^2
+
+
+class ControlNoise:
+    """Bursts of constant random offsets on the executed control (seeded per episode)."""
+
+    def __init__(self, seed: int, dt: float, config: NoiseConfig = NoiseConfig()) -> None:
+        self.rng = np.random.default_rng(seed + 7_919)
+        self.dt, self.config = dt, config
+        self.step = 0
+        self.offset = (0.0, 0.0)
+
+    def __call__(self, control: Control) -> Control:
+        cfg = self.config
+        period, burst = int(cfg.burst_every_s / self.dt), int(cfg.burst_length_s / self.dt)
+        phase = self.step % period
+        if phase == period - burst:
+            self.offset = (self.rng.normal(0, cfg.accel_std), self.rng.normal(0, cfg.steer_std))
+        self.step += 1
+        if phase < period - burst:
+            return control
+        return Control(control.accel + self.offset[0], control.steer + self.offset[1])
+
+
+def decision_label(plan: np.ndarray) -> int:
+    """Left / straight / right (Command values) from the plan's lateral offset at the horizon."""
+    lateral = float(plan[-1, 1])
+    if lateral >= DECISION_OFFSET:
+        return int(Command.LEFT)
+    if lateral <= -DECISION_OFFSET:
+        return int(Command.RIGHT)
+    return int(Command.STRAIGHT)
+
+
+def _future(worlds: list[World], step: int, stride: int, ids: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Executed ego future [8, 3] and the future boxes [N_A, 8, 5] of the agents in the structured slots."""
+    now = worlds[step].ego
+    ego = np.zeros((PLAN_STEPS, 3), np.float32)
+    ego_valid = np.zeros(PLAN_STEPS, bool)
+    agents = np.zeros((len(ids), PLAN_STEPS, FUTURE_FEATURES), np.float32)
+    agents_valid = np.zeros((len(ids), PLAN_STEPS), bool)
+    for k in range(PLAN_STEPS):
+        index = step + (k + 1) * stride
+        if index >= len(worlds):
+            break
+        world = worlds[index]
+        ego[k, :2] = to_local(world.ego.xy, now.xy, now.heading)
+        ego[k, 2] = wrap_angle(world.ego.heading - now.heading)
+        ego_valid[k] = True
+        present = {int(agent_id): row for row, agent_id in enumerate(world.agents.ids)}
+        for slot, agent_id in enumerate(ids):
+            row = present.get(int(agent_id)) if agent_id >= 0 else None
+            if row is None:
+                continue
+            a = world.agents
+            agents[slot, k, :2] = to_local(a.xy[row], now.xy, now.heading)
+            agents[slot, k, 2:] = (wrap_angle(a.heading[row] - now.heading), a.length[row], a.width[row])
+            agents_valid[slot, k] = True
+    return ego, ego_valid, agents, agents_valid
+
+
+def collect_episode(spec: ScenarioSpec, seed: int, expert: str, noisy: bool) -> dict[str, np.ndarray]:
+    """Roll out the expert once and return the frame arrays of one shard."""
+    agent = make_agent(expert)
+    loop = ClosedLoop(spec, frozenset(agent.inputs | {"structured", "bev"}))
+    agent.reset(spec, seed)
+    loop.reset(seed)
+    if noisy:
+        loop.control_noise = ControlNoise(seed, spec.dt)
+    frames: list[dict[str, Any]] = []
+    stride = int(round(PLAN_DT / spec.dt))
+    while not loop.done:
+        observation = loop.observe()
+        plan = agent.act(observation)
+        if not isinstance(plan, Plan):
+            raise ValueError(f"expert '{expert}' must return a Plan")
+        if (len(loop.worlds) - 1) % stride == 0:
+            s = observation.structured
+            frames.append(
+                dict(
+                    step=len(loop.worlds) - 1,
+                    agents=s.agents,
+                    agent_mask=s.agent_mask,
+                    agent_ids=s.agent_ids,
+                    lanes=s.lanes,
+                    lane_mask=s.lane_mask,
+                    lane_types=s.lane_types,
+                    command=s.command,
+                    status=s.status,
+                    ego_history=s.ego_history,
+                    bev=observation.bev,
+                    expert_plan=np.asarray(plan.poses, np.float32),
+                    decision=decision_label(plan.poses),
+                )
+            )
+        loop.apply(plan)
+    shard: dict[str, np.ndarray] = {}
+    for key in frames[0]:
+        shard[key] = np.stack([np.asarray(frame[key]) for frame in frames])
+    futures = [_future(loop.worlds, int(f["step"]), stride, f["agent_ids"]) for f in frames]
+    for i, key in enumerate(("ego_future", "ego_future_valid", "agent_future", "agent_future_valid")):
+        shard[key] = np.stack([future[i] for future in futures])
+    shard["noisy"] = np.full(len(frames), noisy)
+    return shard
+
+
+def _code_version() -> str:
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            cwd=Path(__file__).parent,
+            timeout=5,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
+    return f"{__version__}+{commit}" if commit else __version__
+
+
+def collect(
+    scenarios: list[str],
+    episodes: int,
+    first_seed: int,
+    out: Path,
+    expert: str = "pdm-closed",
+    noise_fraction: float = 0.0,
+    workers: int = 1,
+    progress=None,
+) -> dict[str, Any]:
+    """Collect shards for every (scenario, seed); returns the manifest (also written to out/manifest.json)."""
+    out.mkdir(parents=True, exist_ok=True)
+    specs = [load_scenario(name) for name in scenarios]
+    jobs = []
+    for spec, name in zip(specs, scenarios):
+        for seed in range(first_seed, first_seed + episodes):
+            noisy = bool(np.random.default_rng(seed).random() < noise_fraction)
+            path = out / spec.name / f"seed{seed}.npz"
+            jobs.append((name, seed, expert, noisy, str(path)))
+    todo = [job for job in jobs if not Path(job[4]).exists()]
+    if workers > 1:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from multiprocessing import get_context
+
+        with ProcessPoolExecutor(workers, mp_context=get_context("forkserver")) as pool:
+            for future in as_completed([pool.submit(_collect_job, *job) for job in todo]):
+                future.result()
+                if progress:
+                    progress()
+    else:
+        for job in todo:
+            _collect_job(*job)
+            if progress:
+                progress()
+    manifest = {
+        "expert": expert,
+        "scenarios": {spec.name: spec.to_dict() for spec in specs},
+        "seeds": [first_seed, first_seed + episodes - 1],
+        "noise_fraction": noise_fraction,
+        "code_version": _code_version(),
+        "shards": sorted(str(Path(job[4]).relative_to(out)) for job in jobs),
+        "frames": int(sum(np.load(job[4])["command"].shape[0] for job in jobs)),
+    }
+    (out / "manifest.json").write_text(json.dumps(manifest, indent=2))
+    return manifest
+
+
+def _collect_job(scenario: str, seed: int, expert: str, noisy: bool, path: str) -> None:
+    shard = collect_episode(load_scenario(scenario), seed, expert, noisy)
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_suffix(f".{os.getpid()}.tmp.npz")
+    np.savez_compressed(tmp, **shard)
+    tmp.replace(target)
