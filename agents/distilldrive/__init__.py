@@ -1,0 +1,1 @@
+"""DistillDrive at small scale: a privileged teacher on structured states and its training."""

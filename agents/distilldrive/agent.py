@@ -1,0 +1,100 @@
+"""Closed-loop agents for the trained DistillDrive teacher and the ego-MLP baseline."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from simbench.agent import Agent, AgentInput
+from simbench.control import Plan
+from simbench.errors import UserError
+
+WEIGHTS = Path(__file__).resolve().parents[1] / "weights"
+
+
+def load_weights(path: Path) -> tuple[dict, dict]:
+    """State dict and metadata from a safetensors file (no code is executed on load)."""
+    from safetensors import SafetensorError
+    from safetensors.torch import load_file, safe_open
+
+    if not path.exists():
+        raise UserError(f"weights not found: {path} (train them with `simbench train ...`)")
+    try:
+        with safe_open(str(path), "pt") as handle:
+            metadata = json.loads((handle.metadata() or {}).get("simbench", "{}"))
+        return load_file(str(path)), metadata
+    except (SafetensorError, json.JSONDecodeError, OSError) as error:
+        raise UserError(f"weights file {path} is corrupt or not safetensors: {error}") from None
+
+
+def _batch(structured) -> dict:
+    import torch
+
+    fields = ("agents", "agent_mask", "lanes", "lane_mask", "lane_types", "ego_history")
+    return {name: torch.from_numpy(np.asarray(getattr(structured, name)))[None] for name in fields}
+
+
+class TeacherAgent(Agent):
+    """The privileged DistillDrive teacher: structured scene in, the best mode of the command out."""
+
+    name = "teacher"
+    inputs = frozenset({"structured", "status"})
+    weights_file = "teacher.safetensors"
+
+    def __init__(self) -> None:
+        import torch
+
+        from agents.distilldrive.model import Teacher, TeacherConfig
+
+        torch.set_num_threads(1)
+        path = Path(os.environ.get("SIMBENCH_TEACHER_WEIGHTS", WEIGHTS / self.weights_file))
+        state, metadata = load_weights(path)
+        self.model = Teacher(TeacherConfig(**metadata["model"]), state["planner.anchors"])
+        self.model.load_state_dict(state)
+        self.model.eval()
+
+    def act(self, observation: AgentInput) -> Plan:
+        import torch
+
+        from agents.distilldrive.train import select_modes
+
+        with torch.no_grad():
+            out = self.model(_batch(observation.structured))
+            command = torch.tensor([int(observation.command)])
+            chosen = int(select_modes(out["logits"], command)[0])
+            modes = out["trajectories"][0].numpy().astype(float)
+            scores = out["logits"][0].softmax(-1).numpy().astype(float)
+        return Plan(modes[chosen], modes=modes, mode_scores=scores)
+
+
+class EgoMLPAgent(Agent):
+    """Ego status + command -> trajectory; sees nothing of the scene."""
+
+    name = "ego-mlp"
+    inputs = frozenset({"status"})
+
+    def __init__(self) -> None:
+        import torch
+
+        from agents.distilldrive.model import EgoMLP
+
+        torch.set_num_threads(1)
+        state, metadata = load_weights(
+            Path(os.environ.get("SIMBENCH_EGO_MLP_WEIGHTS", WEIGHTS / "ego-mlp.safetensors"))
+        )
+        self.model = EgoMLP(int(metadata.get("hidden", 128)))
+        self.model.load_state_dict(state)
+        self.model.eval()
+
+    def act(self, observation: AgentInput) -> Plan:
+        import torch
+
+        from agents.distilldrive.model import STATUS_SCALE
+
+        with torch.no_grad():
+            status = torch.from_numpy(np.asarray(observation.status, np.float32))[None] / STATUS_SCALE
+            plan = self.model(status, torch.tensor([int(observation.command)]))[0]
+        return Plan(plan.numpy().astype(float))

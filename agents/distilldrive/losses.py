@@ -1,0 +1,109 @@
+"""Teacher losses: imitation (trajectory, status, soft-label KL or focal) and RL status optimisation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from agents.distilldrive.model import STATUS_SCALE
+from agents.distilldrive.vocab import MODES_PER_COMMAND
+from simbench.observe.structured import STATUS_DIM
+
+
+@dataclass(frozen=True)
+class LossConfig:
+    trajectory_weight: float = 2.0
+    status_weight: float = 3.0
+    classification_weight: float = 0.5
+    classification: str = "kl"  # "kl" (0.9 / 0.05 soft labels) or "focal" (hard labels)
+    rl_weight: float = 1.0  # 0 switches RL status optimisation off
+    gamma: float = 0.95
+    speed_range: tuple[float, float] = (0.0, 30.0)
+
+
+def target_modes(anchors: torch.Tensor, plan: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
+    """[B, 6] mode indices of the expert's command, nearest anchor (mean L2 over the poses) first."""
+    distance = (anchors[None, ..., :2] - plan[:, None, :, :2]).norm(dim=-1).mean(-1)  # [B, 18]
+    own = command[:, None] * MODES_PER_COMMAND + torch.arange(MODES_PER_COMMAND)[None]
+    order = distance.gather(1, own).argsort(dim=1)
+    return own.gather(1, order)
+
+
+def soft_labels(modes: torch.Tensor, n_modes: int) -> torch.Tensor:
+    """0.9 on the nearest mode of the command, 0.05 on the next two, ~0 elsewhere (DistillDrive)."""
+    labels = torch.full((len(modes), n_modes), 1e-6)
+    labels.scatter_(1, modes[:, :1], 0.9)
+    labels.scatter_(1, modes[:, 1:3], 0.05)
+    return labels / labels.sum(1, keepdim=True)
+
+
+def focal_loss(logits: torch.Tensor, target: torch.Tensor, gamma: float = 2.0) -> torch.Tensor:
+    log_p = F.log_softmax(logits, -1).gather(1, target[:, None])[:, 0]
+    return (-((1 - log_p.exp()) ** gamma) * log_p).mean()
+
+
+def imitation_loss(
+    out: dict, batch: dict, anchors: torch.Tensor, cfg: LossConfig
+) -> tuple[torch.Tensor, torch.Tensor, dict[str, float]]:
+    """IL = 2 L1(best mode's trajectory) + 3 L1(status) + 0.5 KL(soft labels || softmax); also the best modes."""
+    plan = batch["expert_plan"]
+    modes = target_modes(anchors, plan, batch["command"])
+    best = modes[:, 0]
+    chosen = out["trajectories"][torch.arange(len(best)), best]
+    trajectory = F.l1_loss(chosen, plan)
+    status = F.l1_loss(out["status"], batch["status"] / STATUS_SCALE)
+    if cfg.classification == "kl":
+        classification = F.kl_div(
+            F.log_softmax(out["logits"], -1), soft_labels(modes, out["logits"].shape[1]), reduction="batchmean"
+        )
+    else:
+        classification = focal_loss(out["logits"], best)
+    total = cfg.trajectory_weight * trajectory + cfg.status_weight * status + cfg.classification_weight * classification
+    return total, best, {"il_traj": trajectory.item(), "il_status": status.item(), "il_cls": classification.item()}
+
+
+class StatusQNetworks(nn.Module):
+    """RL status optimisation: main and target Q-networks on the 10-d status (left / straight / right),
+    with learnable weights over the six e^-error rewards."""
+
+    def __init__(self, hidden: int = 64) -> None:
+        super().__init__()
+        self.main = nn.Sequential(nn.Linear(STATUS_DIM, hidden), nn.ReLU(), nn.Linear(hidden, 3))
+        self.target = nn.Sequential(nn.Linear(STATUS_DIM, hidden), nn.ReLU(), nn.Linear(hidden, 3))
+        self.reward_logits = nn.Parameter(torch.zeros(6))
+
+    def rewards(self, out: dict, batch: dict, cfg: LossConfig, best: torch.Tensor) -> torch.Tensor:
+        """[B, 6]: status error, first-step consistency, speed in range, trajectory, first- and end-point."""
+        with torch.no_grad():
+            status = out["status"] * STATUS_SCALE
+            chosen = out["trajectories"][torch.arange(len(best)), best, :, :2]
+            plan = batch["expert_plan"][..., :2]
+            speed = status[:, 6]
+            first_step = chosen[:, 0].norm(dim=-1)
+            low, high = cfg.speed_range
+            terms = [
+                torch.exp(-(out["status"] - batch["status"] / STATUS_SCALE).abs().mean(-1)),
+                torch.exp(-(speed * 0.5 - first_step).abs()),
+                ((speed > low) & (speed < high)).float(),
+                torch.exp(-(chosen - plan).norm(dim=-1).mean(-1)),
+                torch.exp(-(chosen[:, 0] - plan[:, 0]).norm(dim=-1)),
+                torch.exp(-(chosen[:, -1] - plan[:, -1]).norm(dim=-1)),
+            ]
+        return torch.stack(terms, -1)
+
+    def loss(self, out: dict, batch: dict, cfg: LossConfig, best: torch.Tensor) -> tuple[torch.Tensor, dict]:
+        decision = batch["decision"]
+        expert_status = batch["status"] / STATUS_SCALE
+        target_fit = F.mse_loss(self.target(expert_status), F.one_hot(decision, 3).float())
+        reward = (self.rewards(out, batch, cfg, best) * self.reward_logits.softmax(0)).sum(-1)
+        y = reward + cfg.gamma * self.target(expert_status).max(-1).values.detach()
+        q = self.main(out["status"]).gather(1, decision[:, None])[:, 0]
+        main_fit = F.mse_loss(q, y)
+        return main_fit + target_fit, {
+            "rl_q": main_fit.item(),
+            "rl_target": target_fit.item(),
+            "rl_reward": reward.mean().item(),
+        }

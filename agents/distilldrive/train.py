@@ -1,0 +1,243 @@
+"""Training of the teacher and the ego-MLP baseline (`simbench train teacher|ego-mlp -c configs/...`).
+
+Read top to bottom: config -> data -> vocabulary -> model -> loop (train, validate, log, checkpoint).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import random
+import time
+from dataclasses import asdict, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import yaml
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from safetensors.torch import save_file
+from torch.utils.data import DataLoader
+
+from agents.distilldrive.data import FrameDataset, shard_paths, split
+from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss
+from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
+from agents.distilldrive.vocab import build_vocabulary, command_modes
+from simbench.errors import UserError
+from simbench.geometry import box_corners, boxes_overlap
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def load_config(path: Path) -> dict[str, Any]:
+    try:
+        config = yaml.safe_load(Path(path).read_text())
+    except yaml.YAMLError as error:
+        raise UserError(f"{path}: not valid YAML: {error}") from None
+    for key in ("data", "output", "epochs", "batch_size", "seed"):
+        if key not in config:
+            raise UserError(f"{path}: field '{key}': missing (required)")
+    return config
+
+
+def _dataclass_from(cls, values: dict[str, Any], source: str, section: str):
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise UserError(f"{source}: section '{section}': unknown key(s) {', '.join(unknown)}; valid: {sorted(known)}")
+    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+
+
+def seed_everything(seed: int) -> torch.Generator:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+    torch.use_deterministic_algorithms(True)
+    return torch.Generator().manual_seed(seed)
+
+
+def select_modes(logits: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
+    """The highest-scoring mode among the six of each sample's command."""
+    mask = torch.full_like(logits, -torch.inf)
+    for c in range(3):
+        rows = command == c
+        mask[rows, command_modes(c)] = 0.0
+    return (logits + mask).argmax(-1)
+
+
+def open_loop_metrics(plan: torch.Tensor, batch: dict[str, torch.Tensor]) -> dict[str, float]:
+    """L2 (m) at 1 / 2 / 3 s of the chosen plan against the expert's, and its collision rate against the
+    agents' recorded future boxes (the paper's nuScenes metrics)."""
+    error = (plan[..., :2] - batch["expert_plan"][..., :2]).norm(dim=-1)
+    metrics = {f"l2_{t}s": error[:, 2 * t - 1].mean().item() for t in (1, 2, 3)}
+    p = plan.numpy()
+    future, valid = batch["agent_future"].numpy(), batch["agent_future_valid"].numpy()
+    ego = box_corners(p[..., 0], p[..., 1], p[..., 2], 5.0, 2.0)  # [B, 8, 4, 2]
+    others = box_corners(future[..., 0], future[..., 1], future[..., 2], future[..., 3], future[..., 4])
+    hit = boxes_overlap(ego[:, None], others) & valid  # [B, N, 8]
+    metrics["collision_rate"] = float(hit.any(axis=(1, 2)).mean())
+    return metrics
+
+
+def _loader(dataset: FrameDataset, batch_size: int, shuffle: bool, generator: torch.Generator) -> DataLoader:
+    return DataLoader(dataset, batch_size=batch_size, shuffle=shuffle, generator=generator, num_workers=0)
+
+
+def _progress() -> Progress:
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TextColumn("{task.fields[status]}"),
+    )
+
+
+def save_weights(module: torch.nn.Module, path: Path, metadata: dict[str, Any]) -> None:
+    """safetensors: tensors and a JSON metadata string; loading it executes no code."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    state = {k: v.contiguous() for k, v in module.state_dict().items()}
+    save_file(state, str(path), metadata={"simbench": json.dumps(metadata)})
+
+
+def train_teacher(config_path: Path, out: Path | None = None) -> None:
+    # -- config -----------------------------------------------------------------------------------
+    config = load_config(config_path)
+    model_cfg = _dataclass_from(TeacherConfig, config.get("model", {}), str(config_path), "model")
+    loss_cfg = _dataclass_from(LossConfig, config.get("loss", {}), str(config_path), "loss")
+    run_dir = Path(out or config.get("run_dir", "runs/teacher"))
+    run_dir.mkdir(parents=True, exist_ok=True)
+    generator = seed_everything(int(config["seed"]))
+    torch.set_num_threads(int(config.get("threads", 2)))
+
+    # -- data and vocabulary ----------------------------------------------------------------------
+    paths = shard_paths(Path(config["data"]), config.get("scenarios"))
+    train_paths, val_paths = split(paths, float(config.get("validation_share", 0.1)))
+    train_set, val_set = FrameDataset(train_paths), FrameDataset(val_paths)
+    anchors = build_vocabulary(
+        train_set.tensors["expert_plan"].numpy(), train_set.tensors["command"].numpy(), int(config["seed"])
+    )
+    print(f"train {len(train_set)} frames ({len(train_paths)} episodes), val {len(val_set)} frames")
+
+    # -- model and optimiser ----------------------------------------------------------------------
+    model = Teacher(model_cfg, torch.from_numpy(anchors))
+    qnets = StatusQNetworks() if loss_cfg.rl_weight > 0 else None
+    params = list(model.parameters()) + (list(qnets.parameters()) if qnets else [])
+    optimizer = torch.optim.AdamW(params, lr=float(config.get("lr", 1e-3)), weight_decay=1e-4)
+    steps = int(config["epochs"]) * (len(train_set) // int(config["batch_size"]) + 1)
+    scheduler = torch.optim.lr_scheduler.OneCycleLR(optimizer, float(config.get("lr", 1e-3)), total_steps=steps)
+    metadata = {
+        "kind": "teacher",
+        "model": asdict(model_cfg),
+        "config": config,
+        "train_frames": len(train_set),
+        "val_frames": len(val_set),
+    }
+
+    # -- loop -------------------------------------------------------------------------------------
+    log_path = run_dir / "log.csv"
+    best_l2, started, rows = np.inf, time.perf_counter(), []
+    with _progress() as progress:
+        task = progress.add_task("teacher", total=int(config["epochs"]), status="")
+        for epoch in range(int(config["epochs"])):
+            model.train()
+            sums: dict[str, float] = {}
+            for batch in _loader(train_set, int(config["batch_size"]), True, generator):
+                out = model(batch)
+                loss, best, terms = imitation_loss(out, batch, model.planner.anchors, loss_cfg)
+                if qnets is not None:
+                    rl, rl_terms = qnets.loss(out, batch, loss_cfg, best)
+                    loss = loss + loss_cfg.rl_weight * rl
+                    terms |= rl_terms
+                optimizer.zero_grad()
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(params, 5.0)
+                optimizer.step()
+                scheduler.step()
+                for key, value in terms.items():
+                    sums[key] = sums.get(key, 0.0) + value * len(batch["command"])
+            row = {"epoch": epoch, **{f"train_{k}": v / len(train_set) for k, v in sums.items()}}
+            row |= {f"val_{k}": v for k, v in evaluate_teacher(model, val_set, loss_cfg).items()}
+            row["elapsed_s"] = time.perf_counter() - started
+            rows.append(row)
+            with open(log_path, "w", newline="") as handle:
+                writer = csv.DictWriter(handle, fieldnames=list(row))
+                writer.writeheader()
+                writer.writerows(rows)
+            save_weights(model, run_dir / "last.safetensors", metadata | {"epoch": epoch})
+            if row["val_l2_3s"] < best_l2:
+                best_l2 = row["val_l2_3s"]
+                save_weights(model, run_dir / "best.safetensors", metadata | {"epoch": epoch})
+            progress.update(
+                task, advance=1, status=f"val L2@3s {row['val_l2_3s']:.2f} m, col {row['val_collision_rate']:.3f}"
+            )
+    output = REPO / config["output"]
+    save_weights(
+        model, output, metadata | {"epoch": int(config["epochs"]) - 1, "train_time_s": time.perf_counter() - started}
+    )
+    print(f"wrote {output} after {time.perf_counter() - started:.0f} s; log {log_path}")
+
+
+@torch.no_grad()
+def evaluate_teacher(model: Teacher, dataset: FrameDataset, loss_cfg: LossConfig) -> dict[str, float]:
+    model.eval()
+    totals: dict[str, float] = {}
+    for batch in _loader(dataset, 256, False, torch.Generator()):
+        out = model(batch)
+        _, _, terms = imitation_loss(out, batch, model.planner.anchors, loss_cfg)
+        chosen = select_modes(out["logits"], batch["command"])
+        plan = out["trajectories"][torch.arange(len(chosen)), chosen]
+        terms |= open_loop_metrics(plan, batch)
+        terms["status_l1_speed"] = (out["status"][:, 6] * STATUS_SCALE[6] - batch["status"][:, 6]).abs().mean().item()
+        for key, value in terms.items():
+            totals[key] = totals.get(key, 0.0) + value * len(batch["command"])
+    return {key: value / len(dataset) for key, value in totals.items()}
+
+
+def train_ego_mlp(config_path: Path, out: Path | None = None) -> None:
+    config = load_config(config_path)
+    run_dir = Path(out or config.get("run_dir", "runs/ego-mlp"))
+    run_dir.mkdir(parents=True, exist_ok=True)
+    generator = seed_everything(int(config["seed"]))
+    paths = shard_paths(Path(config["data"]), config.get("scenarios"))
+    train_paths, val_paths = split(paths, float(config.get("validation_share", 0.1)))
+    train_set, val_set = FrameDataset(train_paths), FrameDataset(val_paths)
+    model = EgoMLP(int(config.get("hidden", 128)))
+    optimizer = torch.optim.AdamW(model.parameters(), lr=float(config.get("lr", 1e-3)), weight_decay=1e-4)
+    started, rows = time.perf_counter(), []
+    with _progress() as progress:
+        task = progress.add_task("ego-mlp", total=int(config["epochs"]), status="")
+        for epoch in range(int(config["epochs"])):
+            model.train()
+            for batch in _loader(train_set, int(config["batch_size"]), True, generator):
+                loss = torch.nn.functional.l1_loss(
+                    model(batch["status"] / STATUS_SCALE, batch["command"]), batch["expert_plan"]
+                )
+                optimizer.zero_grad()
+                loss.backward()
+                optimizer.step()
+            model.eval()
+            with torch.no_grad():
+                batch = val_set.tensors
+                plan = model(batch["status"] / STATUS_SCALE, batch["command"])
+                row = {"epoch": epoch, **{f"val_{k}": v for k, v in open_loop_metrics(plan, batch).items()}}
+            rows.append(row)
+            progress.update(task, advance=1, status=f"val L2@3s {row['val_l2_3s']:.2f} m")
+    with open(run_dir / "log.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    output = REPO / config["output"]
+    save_weights(
+        model,
+        output,
+        {
+            "kind": "ego-mlp",
+            "hidden": int(config.get("hidden", 128)),
+            "config": config,
+            "train_frames": len(train_set),
+            "train_time_s": time.perf_counter() - started,
+        },
+    )
+    print(f"wrote {output} after {time.perf_counter() - started:.0f} s")
