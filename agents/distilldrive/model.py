@@ -14,7 +14,6 @@ from torch import nn
 
 from simbench.observe.structured import AGENT_FEATURES, EGO_HISTORY_FEATURES, LANE_FEATURES, STATUS_DIM
 
-
 # Fixed input scales so every feature is O(1): metres / 50, speeds / 30, sizes / 5.
 AGENT_SCALE = torch.tensor([1 / 50, 1 / 50, 1, 1, 1 / 30, 1 / 30, 1 / 5, 1 / 5, 1])
 LANE_SCALE = torch.tensor([1 / 50, 1 / 50, 1, 1, 1 / 4, 1, 1, 1])
