@@ -81,7 +81,8 @@ class LaneEncoder(nn.Module):
 
     def forward(self, lanes: torch.Tensor, mask: torch.Tensor, types: torch.Tensor) -> torch.Tensor:
         xy = lanes[..., :2]
-        segment = torch.diff(xy, dim=2, append=xy[:, :, -1:])
+        next_valid = torch.cat([mask[..., 1:], torch.zeros_like(mask[..., :1])], -1) & mask
+        segment = torch.diff(xy, dim=2, append=xy[:, :, -1:]) * next_valid[..., None]
         count = mask.sum(-1, keepdim=True).clamp(min=1)
         centre = (xy * mask[..., None]).sum(2, keepdim=True) / count[..., None]
         x = self.point(torch.cat([lanes, segment, xy - centre], -1))

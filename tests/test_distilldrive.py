@@ -1,0 +1,175 @@
+"""DistillDrive teacher: shapes and masks, losses, vocabulary, weight loading, and the collect -> train -> run path."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+from agents.distilldrive.agent import load_weights
+from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss, soft_labels, target_modes
+from agents.distilldrive.model import Teacher, TeacherConfig
+from agents.distilldrive.vocab import build_vocabulary
+from simbench.errors import UserError
+
+N_A, T, N_L, N_P = 32, 4, 32, 20
+torch.set_num_threads(1)  # small models: threads only add contention on a shared 2-core machine
+
+
+def synthetic_batch(batch: int = 8, seed: int = 0) -> dict[str, torch.Tensor]:
+    g = torch.Generator().manual_seed(seed)
+    agents = torch.randn(batch, N_A, T, 9, generator=g)
+    agents[..., -1] = (torch.rand(batch, N_A, T, generator=g) > 0.3).float()
+    t = torch.arange(1, 9, dtype=torch.float32) * 0.5
+    speed = 5 + 20 * torch.rand(batch, 1, generator=g)
+    plan = torch.stack([speed * t, torch.zeros(batch, 8), torch.zeros(batch, 8)], -1)
+    status = torch.zeros(batch, 10)
+    status[:, 6] = speed[:, 0]
+    return {
+        "agents": agents,
+        "agent_mask": agents[..., -1, -1] > 0,
+        "lanes": torch.randn(batch, N_L, N_P, 8, generator=g),
+        "lane_mask": torch.rand(batch, N_L, N_P, generator=g) > 0.2,
+        "lane_types": torch.randint(0, 3, (batch, N_L), generator=g),
+        "ego_history": torch.randn(batch, T, 6, generator=g),
+        "status": status,
+        "command": torch.randint(0, 3, (batch,), generator=g),
+        "expert_plan": plan,
+        "decision": torch.randint(0, 3, (batch,), generator=g),
+    }
+
+
+def make_teacher(dim: int = 32) -> Teacher:
+    batch = synthetic_batch(64)
+    anchors = build_vocabulary(batch["expert_plan"].numpy(), batch["command"].numpy(), seed=0)
+    return Teacher(TeacherConfig(dim=dim, heads=2), torch.from_numpy(anchors))
+
+
+def test_output_shapes_and_padding_does_not_leak():
+    torch.manual_seed(0)
+    model = make_teacher().eval()
+    batch = synthetic_batch(4)
+    out = model(batch)
+    assert out["logits"].shape == (4, 18)
+    assert out["trajectories"].shape == (4, 18, 8, 3)
+    assert out["status"].shape == (4, 10)
+    # Changing the features of padded agents / lane points must not change the output.
+    changed = {k: v.clone() for k, v in batch.items()}
+    changed["agents"][~batch["agent_mask"]] = 1e3
+    changed["lanes"][~batch["lane_mask"]] = 1e3
+    again = model(changed)
+    torch.testing.assert_close(out["trajectories"], again["trajectories"])
+
+
+def test_empty_scene_is_finite():
+    model = make_teacher().eval()
+    batch = synthetic_batch(2)
+    batch["agent_mask"][:] = False
+    batch["agents"][..., -1] = 0
+    batch["lane_mask"][:] = False
+    out = model(batch)
+    assert torch.isfinite(out["trajectories"]).all() and torch.isfinite(out["logits"]).all()
+
+
+def test_vocabulary_groups_by_command_and_is_deterministic():
+    rng = np.random.default_rng(0)
+    plans = rng.normal(size=(300, 8, 3)).astype(np.float32)
+    plans[:100, :, 1] += 10  # left-ish
+    commands = np.repeat([0, 1, 2], 100)
+    anchors = build_vocabulary(plans, commands, seed=3)
+    assert anchors.shape == (18, 8, 3)
+    np.testing.assert_array_equal(anchors, build_vocabulary(plans, commands, seed=3))
+    assert anchors[:6, :, 1].mean() > 5 > anchors[6:, :, 1].mean()
+
+
+def test_soft_labels_follow_the_paper():
+    modes = torch.tensor([[7, 9, 6, 8, 10, 11]])
+    labels = soft_labels(modes, 18)[0]
+    assert labels[7] == pytest.approx(0.9, abs=1e-4)
+    assert labels[9] == pytest.approx(0.05, abs=1e-4) and labels[6] == pytest.approx(0.05, abs=1e-4)
+    assert labels.sum() == pytest.approx(1.0)
+    assert labels[0] < 1e-5
+
+
+def test_target_modes_stay_inside_the_command():
+    anchors = torch.randn(18, 8, 3)
+    plan = torch.randn(5, 8, 3)
+    command = torch.tensor([0, 1, 2, 1, 0])
+    modes = target_modes(anchors, plan, command)
+    assert ((modes // 6) == command[:, None]).all()
+
+
+@pytest.mark.parametrize("classification", ["kl", "focal"])
+def test_every_loss_term_finite_and_decreasing_on_a_fixed_batch(classification):
+    torch.manual_seed(0)
+    model = make_teacher()
+    qnets = StatusQNetworks()
+    cfg = LossConfig(classification=classification)
+    batch = synthetic_batch(16)
+    optimizer = torch.optim.Adam(list(model.parameters()) + list(qnets.parameters()), lr=3e-3)
+    history = []
+    for _ in range(40):
+        out = model(batch)
+        il, best, terms = imitation_loss(out, batch, model.planner.anchors, cfg)
+        rl, rl_terms = qnets.loss(out, batch, cfg, best)
+        terms |= rl_terms
+        assert all(np.isfinite(v) for v in terms.values())
+        history.append(terms)
+        optimizer.zero_grad()
+        (il + rl).backward()
+        optimizer.step()
+    for key in ("il_traj", "il_status", "il_cls", "rl_q", "rl_target"):
+        assert history[-1][key] < history[0][key], key
+
+
+def test_weights_load_without_pickle_and_bad_files_are_user_errors(tmp_path):
+    from agents.distilldrive.train import save_weights
+
+    model = make_teacher()
+    path = tmp_path / "t.safetensors"
+    save_weights(model, path, {"kind": "teacher", "model": {"dim": 32, "heads": 2}})
+    state, metadata = load_weights(path)
+    assert metadata["kind"] == "teacher" and "planner.anchors" in state
+    with pytest.raises(UserError, match="not found"):
+        load_weights(tmp_path / "missing.safetensors")
+    corrupt = tmp_path / "corrupt.safetensors"
+    corrupt.write_bytes(b"\x00" * 64)
+    with pytest.raises(UserError, match="corrupt"):
+        load_weights(corrupt)
+
+
+def test_collect_train_run_pipeline(tmp_path, monkeypatch):
+    from simbench.collect import collect
+    from simbench.runner import Job, run_episode
+    from simbench.training import load_trainer
+
+    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path / "cache"))
+    manifest = collect(["tests/data/merge-short.yaml"], 2, 0, tmp_path / "data", noise_fraction=0.5)
+    assert manifest["frames"] > 10 and len(manifest["shards"]) == 2
+    shard = np.load(tmp_path / "data" / manifest["shards"][0])
+    assert shard["bev"].shape[1:] == (9, 128, 128) and shard["expert_plan"].shape[1:] == (8, 3)
+    again = collect(["tests/data/merge-short.yaml"], 2, 0, tmp_path / "data")  # resumes: nothing to redo
+    assert again["frames"] == manifest["frames"]
+
+    config = {
+        "data": str(tmp_path / "data"),
+        "output": str(tmp_path / "teacher.safetensors"),
+        "run_dir": str(tmp_path / "run"),
+        "epochs": 1,
+        "batch_size": 8,
+        "seed": 0,
+        "validation_share": 0.5,
+        "model": {"dim": 16, "heads": 2},
+    }
+    (tmp_path / "teacher.yaml").write_text(yaml.safe_dump(config))
+    load_trainer("teacher")(tmp_path / "teacher.yaml", None)
+    log = (tmp_path / "run" / "log.csv").read_text()
+    assert "val_l2_3s" in log and "val_collision_rate" in log
+
+    monkeypatch.setenv("SIMBENCH_TEACHER_WEIGHTS", str(tmp_path / "teacher.safetensors"))
+    record = run_episode(Job("teacher", "tests/data/merge-short.yaml", 5))
+    assert record["failure"] is None and record["steps"] > 0
+    assert json.loads(json.dumps(record))["agent"] == "teacher"
