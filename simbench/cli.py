@@ -45,45 +45,82 @@ def run(
     scenario: list[str] = typer.Option(..., "--scenario", "-s", help="Scenario name or YAML path (repeatable)."),
     episodes: int = typer.Option(10, min=1, help="Episodes per scenario (seeds seed .. seed+episodes-1)."),
     seed: int = typer.Option(0, min=0, help="First seed."),
-    workers: int = typer.Option(1, min=1, help="Worker processes (the process executor when > 1)."),
-    executor: str = typer.Option("process", help="serial | process."),
+    workers: int = typer.Option(1, min=1, help="Worker processes (process executor) or Ray CPUs (local Ray)."),
+    executor: str = typer.Option("process", help="serial | process (supervised worker processes) | ray."),
+    address: str | None = typer.Option(None, help="Ray cluster address (with --executor ray); default: local Ray."),
+    plan_timeout: float = typer.Option(
+        10.0, min=0.0, help="Seconds one act() may take; a slower plan fails its episode ('timeout'). 0: no limit."
+    ),
+    resume: bool = typer.Option(False, "--resume", help="Skip episodes (agent, scenario, seed) already in --out."),
     out: Path = typer.Option(Path("results.jsonl"), help="JSONL file; one line is appended per finished episode."),
     save_traces: Path | None = typer.Option(None, help="Keep each episode's trace (.npz) under this folder."),
 ) -> None:
     """Run closed-loop episodes, append results to --out and print a summary table."""
+    import warnings
+
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from simbench.agent import load_agent_class
-    from simbench.leaderboard import build_leaderboard
-    from simbench.runner import Job, iter_results
+    from simbench.backends import check_spec
+    from simbench.executors import EXECUTORS
+    from simbench.leaderboard import build_leaderboard, repair_results
+    from simbench.runner import Job, iter_results, job_key
     from simbench.scenario import load_scenario
 
-    if executor not in ("serial", "process"):
-        _fail(f"unknown executor '{executor}'; choose serial or process")
+    if executor not in EXECUTORS:
+        _fail(f"unknown executor '{executor}'; choose {', '.join(EXECUTORS)}")
+    if address and executor != "ray":
+        _fail("--address is for --executor ray")
+    console = Console(stderr=True, width=None if sys.stderr.isatty() else 160)
     try:
         load_agent_class(agent)
         specs = [load_scenario(s) for s in scenario]
+        for spec in specs:
+            check_spec(spec)
+        if out.is_dir():
+            raise UserError(f"--out {out} is a folder; give a .jsonl file")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            existing = repair_results(out)  # cuts a truncated last line so appending is safe
+        for warning in caught:
+            console.print(f"[yellow]warning:[/] {warning.message}")
     except UserError as error:
         _fail(str(error))
+    names = {s: spec.name for s, spec in zip(scenario, specs)}
     jobs = [Job(agent, s, seed + k) for s in scenario for k in range(episodes)]
-    out.parent.mkdir(parents=True, exist_ok=True)
     records = []
-    console = Console(stderr=True, width=None if sys.stderr.isatty() else 160)
-    names = ", ".join(spec.name for spec in specs)
-    with (
-        open(out, "a") as handle,
-        Progress(
-            TextColumn(f"{agent} on {names}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=console
-        ) as progress,
-    ):
-        task = progress.add_task("episodes", total=len(jobs))
-        for record in iter_results(jobs, workers, executor, str(save_traces) if save_traces else None):
-            handle.write(json.dumps(record) + "\n")
-            handle.flush()
-            os.fsync(handle.fileno())
-            records.append(record)
-            progress.advance(task)
+    if resume:
+        done = {job_key(r): r for r in existing}
+        keys = [(j.agent, names[j.scenario], j.seed) for j in jobs]
+        records = [done[key] for key in dict.fromkeys(keys) if key in done]
+        jobs = [j for j, key in zip(jobs, keys) if key not in done]
+        console.print(f"resume: skipping {len(records)} episodes already in {out}; {len(jobs)} to run")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    columns = TextColumn(f"{agent} on {', '.join(s.name for s in specs)}"), BarColumn(), MofNCompleteColumn()
+    written = 0
+    try:
+        with (
+            open(out, "a") as handle,
+            Progress(*columns, TimeElapsedColumn(), console=console) as progress,
+        ):
+            task = progress.add_task("episodes", total=len(jobs))
+            traces = str(save_traces) if save_traces else None
+            for record in iter_results(jobs, workers, executor, traces, plan_timeout, address=address):
+                handle.write(json.dumps(record) + "\n")
+                handle.flush()
+                os.fsync(handle.fileno())
+                written += 1
+                records.append(record)
+                progress.advance(task)
+    except KeyboardInterrupt:
+        console.print(
+            f"[red]interrupted[/]: {written} of {len(jobs)} episodes written to {out}; "
+            "episodes in flight are lost. Rerun the same command with --resume to finish."
+        )
+        raise typer.Exit(code=130) from None
+    except UserError as error:
+        _fail(str(error))
     _print_table(build_leaderboard(records), console)
     failed = [r for r in records if r.get("failure")]
     for record in failed:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import warnings
 from collections import defaultdict
 from collections.abc import Iterable
@@ -52,6 +53,36 @@ def read_results(paths: Iterable[str | Path]) -> list[dict[str, Any]]:
                 raise UserError(f"{path}: line {number} is not a simbench episode record")
             records[(record["agent"], record["scenario"], record["seed"])] = record
     return list(records.values())
+
+
+def repair_results(path: str | Path) -> list[dict[str, Any]]:
+    """Make a results file safe to append to and return its records.
+
+    An interrupted run can leave a truncated last line: it is cut off (with a warning) so that the
+    next appended record starts on a line of its own and the episode is run again under --resume.
+    A complete last record that only lacks its newline gets one. A broken line elsewhere is an error.
+    """
+    path = Path(path)
+    if not path.exists():
+        return []
+    data = path.read_bytes()
+    end = len(data.rstrip(b"\r\n \t"))
+    start = data.rfind(b"\n", 0, end) + 1  # start of the last non-empty line
+    if end:
+        try:
+            json.loads(data[start:end])
+        except ValueError:
+            message = f"{path}: dropping truncated last line (an interrupted run); its episode will rerun"
+            warnings.warn(message, stacklevel=2)
+            with open(path, "r+b") as handle:
+                handle.truncate(start)
+                handle.flush()
+                os.fsync(handle.fileno())
+        else:
+            if not data.endswith(b"\n"):
+                with open(path, "ab") as handle:
+                    handle.write(b"\n")
+    return read_results([path])
 
 
 def _mean(values: list[float]) -> float:

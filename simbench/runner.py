@@ -1,8 +1,8 @@
-"""Closed-loop episodes and the executors that run many of them.
+"""Closed-loop episodes.
 
 A job is (agent, scenario, seed).  ``run_episode`` plays one in this process and
-returns its result record (the scores plus bookkeeping); executors stream records
-as episodes finish so the caller can append them to a JSONL file at once.
+returns its result record (the scores plus bookkeeping).  The executors that run
+many of them (serial, a supervised process pool, Ray) live in :mod:`simbench.executors`.
 """
 
 from __future__ import annotations
@@ -10,13 +10,13 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import signal
+import threading
 import time
 import traceback
 from collections import deque
-from collections.abc import Iterable, Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -91,6 +91,55 @@ def _validated(action: Any) -> Plan | Control:
 
 class SimulatorError(Exception):
     """The simulator failed (its episode fails; the worker starts a fresh simulation)."""
+
+
+DEFAULT_PLAN_TIMEOUT = 10.0  # seconds one act() may take before its episode fails
+
+
+class PlanTimeout(BaseException):
+    """act() ran past the plan deadline. A BaseException so an agent's own ``except Exception`` cannot eat it."""
+
+
+class PlanClock:
+    """Deadline of one act() call.
+
+    Soft: SIGALRM raises :class:`PlanTimeout` inside act() (main thread only; Python code only).
+    Hard: ``on_deadline(deadline_or_0)`` publishes the absolute deadline (time.time()) so a supervising
+    parent can kill this process when act() is stuck where a signal cannot reach it (C code).
+    """
+
+    def __init__(self, timeout: float | None, on_deadline: Callable[[float], None] | None = None) -> None:
+        self.timeout = timeout if timeout and timeout > 0 else None
+        self.on_deadline = on_deadline
+        self._use_signal = self.timeout is not None and threading.current_thread() is threading.main_thread()
+
+    @staticmethod
+    def _raise(signum: int, frame: Any) -> None:
+        raise PlanTimeout
+
+    def __enter__(self) -> PlanClock:
+        if self.timeout is None:
+            return self
+        if self.on_deadline is not None:
+            self.on_deadline(time.time() + self.timeout)
+        if self._use_signal:
+            self._previous = signal.signal(signal.SIGALRM, self._raise)
+            signal.setitimer(signal.ITIMER_REAL, self.timeout)
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.timeout is None:
+            return
+        if self._use_signal:
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+            signal.signal(signal.SIGALRM, self._previous)
+        if self.on_deadline is not None:
+            self.on_deadline(0.0)
+
+
+def timeout_reason(timeout: float, killed: bool = False) -> str:
+    how = "; the worker was killed and replaced" if killed else ""
+    return f"timeout: act() took longer than the plan timeout of {timeout:g} s{how}"
 
 
 class ClosedLoop:
@@ -178,9 +227,10 @@ class ClosedLoop:
 class EpisodeRunner:
     """Plays one agent on one scenario and returns the recorded Trace."""
 
-    def __init__(self, agent: Agent, spec: ScenarioSpec) -> None:
+    def __init__(self, agent: Agent, spec: ScenarioSpec, clock: PlanClock | None = None) -> None:
         self.agent = agent
         self.loop = ClosedLoop(spec, agent.inputs)
+        self.clock = clock or PlanClock(None)
 
     def run(self, seed: int, meta: dict[str, Any]) -> Trace:
         loop = self.loop
@@ -188,8 +238,13 @@ class EpisodeRunner:
         loop.reset(seed)
         while not loop.done:
             started = time.perf_counter()
+            observation = loop.observe()
             try:
-                action = self.agent.act(loop.observe())
+                with self.clock:
+                    action = self.agent.act(observation)
+            except PlanTimeout:
+                loop.fail(timeout_reason(self.clock.timeout or 0.0))
+                break
             except Exception as error:  # noqa: BLE001 - a broken agent fails its episode only
                 loop.fail(f"agent_error: {type(error).__name__}: {error}")
                 meta["traceback"] = traceback.format_exc(limit=5)
@@ -245,14 +300,42 @@ def _store_reference(path: Path, progress: float) -> None:
     tmp.replace(path)
 
 
-def run_episode(job: Job, save_traces: str | None = None) -> dict[str, Any]:
-    """Play and score one job; never raises for agent or simulator faults (they fail the episode)."""
+def failure_record(job: Job, failure: str, wall_s: float = 0.0, scenario_name: str | None = None) -> dict[str, Any]:
+    """The record of an episode that produced no trace (it scores 0 and is listed as failed)."""
+    from simbench.scoring import EpisodeScore
+
+    if scenario_name is None:
+        scenario_name = load_scenario(job.scenario).name
+    record: dict[str, Any] = {
+        "agent": job.agent,
+        "scenario": scenario_name,
+        "seed": job.seed,
+        "simbench_version": __version__,
+        "termination": "failure",
+        "steps": 0,
+    }
+    record.update(EpisodeScore(failure=failure).to_dict())
+    record["wall_s"] = wall_s
+    return record
+
+
+def run_episode(
+    job: Job,
+    save_traces: str | None = None,
+    plan_timeout: float | None = None,
+    on_deadline: Callable[[float], None] | None = None,
+) -> dict[str, Any]:
+    """Play and score one job; never raises for agent or simulator faults (they fail the episode).
+
+    ``plan_timeout`` (s) limits each act(); ``on_deadline`` receives each plan's absolute deadline
+    (0 when act() returns) for a supervisor that enforces it from outside (see simbench.executors).
+    """
     started = time.perf_counter()
     spec = load_scenario(job.scenario)
     meta = {"agent": job.agent, "scenario": spec.name, "seed": job.seed, "simbench_version": __version__}
     try:
         agent = make_agent(job.agent)
-        trace = EpisodeRunner(agent, spec).run(job.seed, meta)
+        trace = EpisodeRunner(agent, spec, PlanClock(plan_timeout, on_deadline)).run(job.seed, meta)
     except SimulatorError as error:
         trace = None
         failure = f"simulator_error: {error}"
@@ -260,12 +343,7 @@ def run_episode(job: Job, save_traces: str | None = None) -> dict[str, Any]:
         trace = None
         failure = f"agent_error: {type(error).__name__}: {error}"
     if trace is None:
-        record = dict(meta, termination="failure", steps=0)
-        from simbench.scoring import EpisodeScore
-
-        record.update(EpisodeScore(failure=failure).to_dict())
-        record["wall_s"] = time.perf_counter() - started
-        return record
+        return failure_record(job, failure, time.perf_counter() - started, spec.name)
     if job.agent == REFERENCE_AGENT and not trace.meta.get("failure"):
         progress = score_trace(trace, None).progress_m
         _store_reference(_reference_key(spec, job.seed), progress)
@@ -282,25 +360,19 @@ def run_episode(job: Job, save_traces: str | None = None) -> dict[str, Any]:
 
 
 def iter_results(
-    jobs: Iterable[Job], workers: int = 1, executor: str = "process", save_traces: str | None = None
+    jobs: Iterable[Job],
+    workers: int = 1,
+    executor: str = "process",
+    save_traces: str | None = None,
+    plan_timeout: float | None = DEFAULT_PLAN_TIMEOUT,
+    **options: Any,
 ) -> Iterator[dict[str, Any]]:
-    """Run jobs, yielding each result record as soon as its episode finishes (completion order)."""
-    jobs = list(jobs)
-    if executor == "serial" or workers <= 1:
-        for job in jobs:
-            yield run_episode(job, save_traces)
-        return
-    if executor != "process":
-        raise ValueError(f"unknown executor {executor!r}")
-    # forkserver, not fork: workers start from a clean server process that has imported the harness
-    # (fast start) but never held a simulation (libsumo allows one per process).
-    context = get_context("forkserver")
-    context.set_forkserver_preload(["simbench.runner", "simbench.backends.highway", "agents.pdm_closed"])
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = [pool.submit(run_episode, job, save_traces) for job in jobs]
-        for future in as_completed(futures):
-            yield future.result()
+    """Run jobs, yielding each result record as soon as its episode finishes (see simbench.executors)."""
+    from simbench.executors import iter_results as _iter_results
+
+    yield from _iter_results(jobs, workers, executor, save_traces, plan_timeout, **options)
 
 
 def job_key(record: dict[str, Any]) -> tuple[str, str, int]:
+    """(agent, scenario name, seed): what identifies an episode in a results file."""
     return (record["agent"], record["scenario"], int(record["seed"]))

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import os
+import signal
+import time
+from pathlib import Path
+
 import numpy as np
 
 from simbench.agent import Agent, AgentInput
-from simbench.control import Plan
+from simbench.control import Control, Plan
 
 
 class RaisingAgent(Agent):
@@ -44,3 +49,97 @@ class DuckTypedAgent:
         speed = float(observation.status[6])
         t = (np.arange(8) + 1) * 0.5
         return Plan(np.stack([speed * t, np.zeros(8), np.zeros(8)], -1))
+
+
+class InfAgent(Agent):
+    inputs = frozenset({"status"})
+
+    def act(self, observation: AgentInput) -> Plan:
+        return Plan(np.full((8, 3), np.inf))
+
+
+class NaNControlAgent(Agent):
+    inputs = frozenset({"status"})
+
+    def act(self, observation: AgentInput) -> Control:
+        return Control(accel=float("nan"), steer=0.0)
+
+
+class InfControlAgent(Agent):
+    inputs = frozenset({"status"})
+
+    def act(self, observation: AgentInput) -> Control:
+        return Control(accel=0.0, steer=float("inf"))
+
+
+def _straight(observation: AgentInput) -> Plan:
+    speed = float(observation.status[6])
+    t = (np.arange(8) + 1) * 0.5
+    return Plan(np.stack([speed * t, np.zeros(8), np.zeros(8)], -1))
+
+
+class HangingAgent(Agent):
+    """act() never returns (in Python code: the in-worker SIGALRM timeout interrupts it)."""
+
+    inputs = frozenset({"status"})
+
+    def act(self, observation: AgentInput) -> Plan:
+        while True:
+            try:
+                time.sleep(1.0)
+            except Exception:  # noqa: BLE001 - a careless agent; the timeout must still get through
+                pass
+
+
+class StuckInCAgent(Agent):
+    """act() hangs where no signal reaches it (SIGALRM blocked, as in a long C call): only a kill helps."""
+
+    inputs = frozenset({"status"})
+
+    def act(self, observation: AgentInput) -> Plan:
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGALRM})
+        while True:
+            time.sleep(1.0)
+
+
+class SlowAgent(Agent):
+    """Drives straight, 0.2 s per plan (for interrupting a run part-way)."""
+
+    inputs = frozenset({"status"})
+
+    def act(self, observation: AgentInput) -> Plan:
+        time.sleep(0.2)
+        return _straight(observation)
+
+
+class SelfKillingAgent(Agent):
+    """Its worker process dies (SIGKILL) on the first act()."""
+
+    inputs = frozenset({"status"})
+
+    def act(self, observation: AgentInput) -> Plan:
+        os.kill(os.getpid(), signal.SIGKILL)
+        raise AssertionError("unreachable")
+
+
+class KilledOnceAgent(Agent):
+    """SIGKILLs its worker on the first attempt of each seed (marker files under $SIMBENCH_TEST_MARKERS),
+    then drives straight: a retried episode must give the same record as an undisturbed one."""
+
+    inputs = frozenset({"status"})
+
+    def reset(self, scenario, seed: int) -> None:
+        self.marker = Path(os.environ["SIMBENCH_TEST_MARKERS"]) / f"seed{seed}"
+
+    def act(self, observation: AgentInput) -> Plan:
+        if not self.marker.exists():
+            self.marker.touch()
+            os.kill(os.getpid(), signal.SIGKILL)
+        return _straight(observation)
+
+
+class StraightAgent(Agent):
+    inputs = frozenset({"status"})
+
+    def act(self, observation: AgentInput) -> Plan:
+        return _straight(observation)

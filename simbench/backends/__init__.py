@@ -30,3 +30,12 @@ def make_backend(spec: ScenarioSpec) -> Backend:
 
         return SumoBackend(spec)
     raise ValueError(f"unknown backend {spec.backend!r}")
+
+
+def check_spec(spec: ScenarioSpec) -> None:
+    """Validate the backend-specific fields of a spec (map, road, traffic); raises UserError naming the file."""
+    if spec.backend == "highway":
+        from simbench.backends.highway import check_spec as check
+    else:
+        from simbench.backends.sumo import check_spec as check
+    check(spec)

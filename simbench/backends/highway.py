@@ -21,6 +21,7 @@ from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Obstacle
 
 from simbench.control import Control, bicycle_step
+from simbench.errors import UserError
 from simbench.geometry import wrap_angle
 from simbench.scenario import ScenarioSpec
 from simbench.world import AgentKind, Agents, Command, EgoState, LaneMap, LaneType, Route, Signal, World
@@ -137,10 +138,57 @@ def _bridge(line_from: np.ndarray, line_to: np.ndarray, n_points: int = 10) -> n
     )
 
 
+# highway-env config keys that the harness sets from the spec's own fields.
+HARNESS_KEYS = {"simulation_frequency", "policy_frequency", "duration", "action", "observation", "offscreen_rendering"}
+EXTRA_KEYS = {"merge": {"ramp_vehicles": 1, "ramp_spacing": 25.0}}
+# (low, high, integer) for the parameters the shipped scenarios tune; others are type-checked only.
+RANGES = {
+    "lanes_count": (1, 8, True),
+    "vehicles_count": (0, 200, True),
+    "initial_vehicle_count": (0, 200, True),
+    "ramp_vehicles": (0, 50, True),
+    "vehicles_density": (0.01, 10.0, False),
+    "spawn_probability": (0.0, 1.0, False),
+    "ramp_spacing": (1.0, 500.0, False),
+    "ego_spacing": (0.1, 100.0, False),
+}
+
+
+def check_spec(spec: ScenarioSpec) -> None:
+    """Validate the highway-specific parts of a spec (map, road, traffic) before any simulator is built."""
+    source = spec.source or spec.name
+    if spec.map not in SCENES:
+        maps = ", ".join(SCENES)
+        raise UserError(f"{source}: field 'map': highway backend has no map '{spec.map}'; choose from {maps}")
+    defaults = dict(SCENES[spec.map].default_config(), **EXTRA_KEYS.get(spec.map, {}))
+    for section, values in (("road", spec.road), ("traffic", spec.traffic)):
+        for key, value in values.items():
+            where = f"{source}: field '{section}.{key}'"
+            if key in HARNESS_KEYS:
+                raise UserError(f"{where}: set by simbench from the scenario's own fields (duration_s, physics_hz)")
+            if key not in defaults:
+                valid = ", ".join(sorted(set(defaults) - HARNESS_KEYS))
+                raise UserError(f"{where}: unknown key for map '{spec.map}'; valid keys are: {valid}")
+            default = defaults[key]
+            if isinstance(default, bool):
+                ok = isinstance(value, bool)
+            elif isinstance(default, (int, float)):
+                ok = isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value)
+            else:
+                ok = default is None or isinstance(value, type(default))
+            if not ok:
+                raise UserError(f"{where}: must be a {type(default).__name__}, got {value!r}")
+            if key in RANGES:
+                low, high, integer = RANGES[key]
+                if integer and value != int(value):
+                    raise UserError(f"{where}: must be a whole number, got {value}")
+                if not low <= value <= high:
+                    raise UserError(f"{where}: must be in [{low}, {high}], got {value}")
+
+
 class HighwayBackend:
     def __init__(self, spec: ScenarioSpec) -> None:
-        if spec.map not in SCENES:
-            raise ValueError(f"highway backend has no map {spec.map!r}; choose from {', '.join(SCENES)}")
+        check_spec(spec)
         self.spec = spec
         config: dict[str, Any] = {
             "simulation_frequency": int(round(spec.physics_hz)),

@@ -256,12 +256,47 @@ def _check_keys(spec: ScenarioSpec, name: str, given: dict[str, Any], known: set
         )
 
 
+def _is_number(value: Any, low: float = 0.0) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value >= low
+
+
+def check_spec(spec: ScenarioSpec) -> None:
+    """Validate the SUMO-specific parts of a spec (map, road, traffic) before any simulation starts."""
+    source = spec.source or spec.name
+
+    def fail(field: str, message: str) -> None:
+        raise UserError(f"{source}: field '{field}': {message}")
+
+    if not (NETWORK_DIR / spec.map).is_dir():
+        available = sorted(p.name for p in NETWORK_DIR.iterdir() if p.is_dir()) if NETWORK_DIR.exists() else []
+        fail("map", f"sumo backend has no map '{spec.map}'; choose from {', '.join(available)}")
+    _check_keys(spec, "road", spec.road, _ROAD_KEYS)
+    _check_keys(spec, "traffic", spec.traffic, _TRAFFIC_KEYS)
+    routes = spec.road.get("ego_route")
+    if routes is None:
+        fail("road.ego_route", "required: a mapping of command (left / straight / right) to a list of edge ids")
+    if not (isinstance(routes, dict) and routes):
+        fail("road.ego_route", "must be a non-empty mapping of command to a list of edge ids")
+    for command, edges in routes.items():
+        if command not in ("left", "straight", "right"):
+            fail("road.ego_route", f"unknown command '{command}'; use left, straight or right")
+        if not (isinstance(edges, list) and edges and all(isinstance(e, str) and e for e in edges)):
+            fail(f"road.ego_route.{command}", "must be a non-empty list of edge ids")
+    if "ego_depart_pos" in spec.road and not _is_number(spec.road["ego_depart_pos"]):
+        fail("road.ego_depart_pos", f"must be a number >= 0 (metres), got {spec.road['ego_depart_pos']!r}")
+    traffic = spec.traffic
+    rate = traffic.get("vehicles_per_hour_per_lane", 0.0)
+    if not _is_number(rate):
+        fail("traffic.vehicles_per_hour_per_lane", f"must be a number >= 0, got {rate!r}")
+    for name in ("lane_vehicles_per_hour", "turn_weights"):
+        value = traffic.get(name, {})
+        if not (isinstance(value, dict) and all(_is_number(v) for v in value.values())):
+            fail(f"traffic.{name}", f"must be a mapping of id to a number >= 0, got {value!r}")
+
+
 class SumoBackend:
     def __init__(self, spec: ScenarioSpec) -> None:
-        _check_keys(spec, "road", spec.road, _ROAD_KEYS)
-        _check_keys(spec, "traffic", spec.traffic, _TRAFFIC_KEYS)
-        if "ego_route" not in spec.road:
-            raise UserError(f"{spec.source or spec.name}: field 'road': 'ego_route' (command -> edge list) is required")
+        check_spec(spec)
         self.spec = spec
         self.network = load_network(spec.map)
         self.lanes = self.network.lanes
