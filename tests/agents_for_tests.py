@@ -103,12 +103,12 @@ class StuckInCAgent(Agent):
 
 
 class SlowAgent(Agent):
-    """Drives straight, 0.2 s per plan (for interrupting a run part-way)."""
+    """Drives straight, 0.15 s per plan (for interrupting a run part-way)."""
 
     inputs = frozenset({"status"})
 
     def act(self, observation: AgentInput) -> Plan:
-        time.sleep(0.2)
+        time.sleep(0.15)
         return _straight(observation)
 
 

@@ -21,10 +21,14 @@ def _cache(tmp_path_factory, monkeypatch):
         ("tests.agents_for_tests:RaisingAgent", "agent_error: RuntimeError: boom"),
         ("tests.agents_for_tests:NaNAgent", "invalid_action: plan contains NaN or inf"),
         ("tests.agents_for_tests:WrongShapeAgent", "invalid_action: plan poses must have shape (8, 3)"),
+        ("tests.agents_for_tests:InfAgent", "invalid_action: plan contains NaN or inf"),
+        ("tests.agents_for_tests:NaNControlAgent", "invalid_action: control contains NaN or inf"),
+        ("tests.agents_for_tests:InfControlAgent", "invalid_action: control contains NaN or inf"),
     ],
 )
 def test_a_broken_agent_fails_only_its_episode(agent, reason):
-    records = list(iter_results([Job(agent, SHORT, 0), Job("constant-velocity", SHORT, 0)], workers=1))
+    jobs = [Job(agent, SHORT, 0), Job("constant-velocity", SHORT, 0)]
+    records = list(iter_results(jobs, workers=1, executor="serial"))
     broken, healthy = records
     assert broken["failure"].startswith(reason)
     assert broken["pdms"] == 0.0 and broken["termination"] == "failure"
