@@ -126,7 +126,17 @@ def test_cli_refuses_module_class_that_is_not_an_agent(tmp_path, target, words):
 
 # -- checkpoints load without executing code ---------------------------------------------------------------
 
-torch = pytest.importorskip("torch", reason="checkpoint tests need torch (pip install 'simbench[learn]')")
+
+def _torch():
+    return pytest.importorskip("torch", reason="checkpoint loading needs torch (pip install 'simbench[learn]')")
+
+
+def test_missing_or_unsupported_checkpoints_are_refused_before_importing_torch(tmp_path):
+    (tmp_path / "weights.npz").write_bytes(b"")
+    for name, words in (("missing.pt", "not found"), ("weights.npz", "unsupported format")):
+        with pytest.raises(UserError) as error:
+            load_state(tmp_path / name)
+        assert str(tmp_path / name) in str(error.value) and words in str(error.value)
 
 
 class _Payload:
@@ -137,7 +147,8 @@ class _Payload:
 
 
 def test_checkpoints_round_trip_safetensors_and_torch(tmp_path):
-    from safetensors.torch import save_file
+    torch = _torch()
+    save_file = pytest.importorskip("safetensors.torch").save_file
 
     state = {"layer.weight": torch.arange(6.0).reshape(2, 3), "layer.bias": torch.zeros(2)}
     save_file(state, tmp_path / "w.safetensors")
@@ -147,18 +158,17 @@ def test_checkpoints_round_trip_safetensors_and_torch(tmp_path):
         assert set(loaded) == set(state) and all(torch.equal(loaded[k], state[k]) for k in state)
 
 
-def test_bad_checkpoints_raise_user_error_naming_the_file(tmp_path, monkeypatch):
+def test_corrupt_or_code_carrying_checkpoints_raise_user_error_naming_the_file(tmp_path, monkeypatch):
+    torch = _torch()
+    pytest.importorskip("safetensors")
     monkeypatch.chdir(tmp_path)
     (tmp_path / "garbage.safetensors").write_bytes(b"\x00\x01not a safetensors file")
     (tmp_path / "garbage.pt").write_bytes(b"PK\x03\x04 truncated zip")
-    (tmp_path / "weights.npz").write_bytes(b"")
     torch.save({"w": _Payload()}, tmp_path / "code.pt")  # a pickle that executes code when unpickled
     torch.save([torch.zeros(1)], tmp_path / "list.pt")  # loads, but is not a state dict
     cases = {
-        "missing.pt": "not found",
         "garbage.safetensors": "not a valid safetensors file",
         "garbage.pt": "cannot be loaded as torch weights",
-        "weights.npz": "unsupported format",
         "code.pt": "weights_only=True",
         "list.pt": "state dict",
     }
