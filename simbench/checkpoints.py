@@ -32,12 +32,12 @@ def load_state(path: str | Path) -> dict[str, Any]:
     try:
         import torch
     except ImportError:
-        raise UserError(f"checkpoint {path}: loading weights needs torch: pip install 'simbench[learn]'") from None
+        raise UserError(f"checkpoint {path}: loading weights needs torch: pip install torch safetensors") from None
     if suffix in SAFETENSORS_SUFFIXES:
         try:
             from safetensors.torch import load_file
         except ImportError:
-            raise UserError(f"checkpoint {path}: needs safetensors: pip install 'simbench[learn]'") from None
+            raise UserError(f"checkpoint {path}: needs safetensors: pip install torch safetensors") from None
         try:
             state = load_file(str(path), device="cpu")
         except Exception as error:  # noqa: BLE001 - safetensors raises its own error types for bad files

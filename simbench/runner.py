@@ -154,6 +154,8 @@ class ClosedLoop:
         self.inputs = inputs
         self.structured = StructuredObserver() if "structured" in inputs else None
         self.bev = BevRenderer() if "bev" in inputs else None
+        # Data collection injects noise into the executed control to record recoveries (None: clean).
+        self.control_noise: Callable[[Control], Control] | None = None
 
     def reset(self, seed: int) -> World:
         self.backend = _backend(self.spec)
@@ -202,6 +204,8 @@ class ClosedLoop:
         for _ in range(self.spec.replan_every):
             world = self.world
             control = self.tracker.control(world.ego, world.t) if isinstance(action, Plan) else action
+            if self.control_noise is not None:
+                control = self.control_noise(control)
             try:
                 world = self.backend.step(control)
             except Exception as error:  # noqa: BLE001 - any simulator fault fails only this episode

@@ -128,7 +128,7 @@ def test_cli_refuses_module_class_that_is_not_an_agent(tmp_path, target, words):
 
 
 def _torch():
-    return pytest.importorskip("torch", reason="checkpoint loading needs torch (pip install 'simbench[learn]')")
+    return pytest.importorskip("torch", reason="checkpoint loading needs torch (pip install torch)")
 
 
 def test_missing_or_unsupported_checkpoints_are_refused_before_importing_torch(tmp_path):
