@@ -5,7 +5,7 @@ data: data/v1
 output: agents/weights/teacher.safetensors   # relative to the repository root
 run_dir: runs/teacher
 seed: 0
-epochs: 12
+epochs: 10
 batch_size: 64
 lr: 0.001
 threads: 2

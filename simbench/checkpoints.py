@@ -54,3 +54,19 @@ def load_state(path: str | Path) -> dict[str, Any]:
     if not (isinstance(state, dict) and all(isinstance(k, str) and torch.is_tensor(v) for k, v in state.items())):
         raise UserError(f"checkpoint {path}: expected a mapping of parameter names to tensors (a state dict)")
     return state
+
+
+def load_metadata(path: str | Path, key: str = "simbench") -> dict[str, Any]:
+    """The JSON metadata simbench's trainers store in a .safetensors header (empty for other files)."""
+    import json
+
+    path = Path(path)
+    if path.suffix.lower() not in SAFETENSORS_SUFFIXES:
+        return {}
+    from safetensors import safe_open
+
+    try:
+        with safe_open(str(path), "pt") as handle:
+            return json.loads((handle.metadata() or {}).get(key, "{}"))
+    except Exception as error:  # noqa: BLE001 - a header that does not parse is a corrupt file
+        raise UserError(f"checkpoint {path}: unreadable safetensors header ({type(error).__name__}: {error})") from None

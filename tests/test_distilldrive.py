@@ -137,7 +137,7 @@ def test_weights_load_without_pickle_and_bad_files_are_user_errors(tmp_path):
         load_weights(tmp_path / "missing.safetensors")
     corrupt = tmp_path / "corrupt.safetensors"
     corrupt.write_bytes(b"\x00" * 64)
-    with pytest.raises(UserError, match="corrupt"):
+    with pytest.raises(UserError, match="not a valid safetensors"):
         load_weights(corrupt)
 
 

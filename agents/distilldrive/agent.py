@@ -2,32 +2,21 @@
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
 import numpy as np
 
 from simbench.agent import Agent, AgentInput
+from simbench.checkpoints import load_metadata, load_state
 from simbench.control import Plan
-from simbench.errors import UserError
 
 WEIGHTS = Path(__file__).resolve().parents[1] / "weights"
 
 
 def load_weights(path: Path) -> tuple[dict, dict]:
-    """State dict and metadata from a safetensors file (no code is executed on load)."""
-    from safetensors import SafetensorError
-    from safetensors.torch import load_file, safe_open
-
-    if not path.exists():
-        raise UserError(f"weights not found: {path} (train them with `simbench train ...`)")
-    try:
-        with safe_open(str(path), "pt") as handle:
-            metadata = json.loads((handle.metadata() or {}).get("simbench", "{}"))
-        return load_file(str(path)), metadata
-    except (SafetensorError, json.JSONDecodeError, OSError) as error:
-        raise UserError(f"weights file {path} is corrupt or not safetensors: {error}") from None
+    """State dict and trainer metadata of a safetensors file (no code is executed on load)."""
+    return load_state(path), load_metadata(path)
 
 
 def _batch(structured) -> dict:
