@@ -120,6 +120,9 @@ def _print_table(rows: list[dict], console) -> None:
 def leaderboard(
     results: list[Path] = typer.Argument(..., help="One or more JSONL results files."),
     csv: Path | None = typer.Option(None, "--csv", help="Write the leaderboard as CSV here."),
+    plot: Path | None = typer.Option(
+        None, "--plot", help="Write a figure here (e.g. leaderboard.png): PDMS with 95% bootstrap CIs, sub-metrics."
+    ),
 ) -> None:
     """Aggregate results into one row per agent x scenario, plus a mean row per agent."""
     from rich.console import Console
@@ -127,15 +130,72 @@ def leaderboard(
     from simbench.leaderboard import build_leaderboard, read_results, write_csv
 
     try:
-        rows = build_leaderboard(read_results(results))
+        records = read_results(results)
     except UserError as error:
         _fail(str(error))
+    rows = build_leaderboard(records)
     if not rows:
         _fail("no episode records in the given files")
     _print_table(rows, Console(width=None if sys.stdout.isatty() else 160))
     if csv:
         write_csv(rows, csv)
         typer.echo(f"wrote {csv}")
+    if plot:
+        from simbench.plot import plot_leaderboard
+
+        plot_leaderboard(records, plot)
+        typer.echo(f"wrote {plot}")
+
+
+@app.command()
+def render(
+    out: Path = typer.Option(..., "--out", "-o", help="Animation to write: .gif or .mp4."),
+    trace: Path | None = typer.Option(None, "--trace", help="A saved trace (.npz from run --save-traces)."),
+    agent: str | None = typer.Option(None, "--agent", "-a", help="Play this agent first (with --scenario)."),
+    scenario: str | None = typer.Option(None, "--scenario", "-s", help="Scenario name or YAML path."),
+    seed: int = typer.Option(0, min=0, help="Episode seed (with --agent)."),
+    every: int = typer.Option(2, min=1, help="Keep every n-th 10 Hz step (2: 5 frames/s)."),
+    size: int = typer.Option(512, min=128, help="Frame width and height in pixels."),
+) -> None:
+    """Animate an episode: top-down view around the ego with the plan, its modes and the episode's scores.
+
+    Either --trace FILE (no simulation is run) or --agent A --scenario S [--seed K] (plays the episode, then
+    draws its trace)."""
+    from simbench.render import FORMATS, RenderConfig, load_trace, render_trace
+
+    if out.suffix.lower() not in FORMATS:
+        _fail(f"cannot write '{out}': the output must end in {' or '.join(FORMATS)}")
+    by_trace = trace is not None and agent is None and scenario is None
+    if not (by_trace or (trace is None and agent and scenario)):
+        _fail("give either --trace FILE, or --agent and --scenario")
+    config = RenderConfig(size=size, every=every)
+    try:
+        frames = (
+            render_trace(load_trace(trace), out, config)
+            if by_trace
+            else _render_episode(agent, scenario, seed, out, config)
+        )
+    except UserError as error:
+        _fail(str(error))
+    typer.echo(f"wrote {out} ({frames} frames)")
+
+
+def _render_episode(agent: str, scenario: str, seed: int, out: Path, config) -> int:
+    import tempfile
+
+    from simbench.agent import load_agent_class
+    from simbench.render import load_trace, render_trace
+    from simbench.runner import Job, run_episode, trace_path
+    from simbench.scenario import load_scenario
+
+    load_agent_class(agent)
+    spec = load_scenario(scenario)
+    with tempfile.TemporaryDirectory(prefix="simbench-render-") as folder:
+        record = run_episode(Job(agent, scenario, seed), save_traces=folder)
+        path = trace_path(folder, agent, spec.name, seed)
+        if not path.exists():
+            raise UserError(f"the episode produced no trace: {record.get('failure')}")
+        return render_trace(load_trace(path), out, config)
 
 
 @app.command(context_settings={"help_option_names": ["-h", "--help"]})

@@ -26,6 +26,7 @@ from simbench import __version__
 from simbench.agent import Agent, AgentInput, make_agent
 from simbench.backends import Backend, make_backend
 from simbench.control import Control, Plan, Tracker
+from simbench.errors import UserError
 from simbench.observe import BevRenderer, StructuredObserver, ego_status
 from simbench.scenario import ScenarioSpec, load_scenario
 from simbench.scoring import classify_collisions, score_trace
@@ -227,6 +228,15 @@ def _reference_key(spec: ScenarioSpec, seed: int) -> Path:
     return cache_dir() / "reference" / f"{spec.name}-{digest}" / f"{seed}.json"
 
 
+def cached_reference_progress(scenario: str, seed: int) -> float | None:
+    """The reference planner's progress (m) if already computed for this scenario and seed, else None."""
+    try:
+        path = _reference_key(load_scenario(scenario), seed)
+    except UserError:
+        return None
+    return float(json.loads(path.read_text())["progress_m"]) if path.exists() else None
+
+
 def reference_progress(spec: ScenarioSpec, seed: int) -> float:
     """Progress (m) of the reference planner on this scenario and seed, computed once and cached on disk."""
     path = _reference_key(spec, seed)
@@ -243,6 +253,11 @@ def _store_reference(path: Path, progress: float) -> None:
     tmp = path.with_suffix(f".{os.getpid()}.tmp")
     tmp.write_text(json.dumps({"progress_m": progress}))
     tmp.replace(path)
+
+
+def trace_path(root: str | Path, agent: str, scenario: str, seed: int) -> Path:
+    """Where ``run_episode(..., save_traces=root)`` keeps a trace."""
+    return Path(root) / agent.replace(":", "_") / scenario / f"seed{seed}.npz"
 
 
 def run_episode(job: Job, save_traces: str | None = None) -> dict[str, Any]:
@@ -274,7 +289,8 @@ def run_episode(job: Job, save_traces: str | None = None) -> dict[str, Any]:
         reference = reference_progress(spec, job.seed)
     score = score_trace(trace, reference)
     if save_traces:
-        trace.save(Path(save_traces) / job.agent.replace(":", "_") / spec.name / f"seed{job.seed}.npz")
+        trace.meta["score"] = score.to_dict()  # so a renderer shows the scores without rerunning the reference
+        trace.save(trace_path(save_traces, job.agent, spec.name, job.seed))
     record = dict(meta, termination=trace.meta["termination"], steps=len(trace) - 1)
     record.update(score.to_dict())
     record["wall_s"] = time.perf_counter() - started

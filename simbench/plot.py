@@ -1,0 +1,93 @@
+"""Leaderboard figure: PDMS per agent x scenario with 95% intervals, and the sub-metrics per agent.
+
+Intervals are percentile bootstraps of the mean over a cell's episodes (2000 resamples, fixed seed),
+which, unlike a normal approximation, stays inside [0, 1] for the 0 / 1 terms that PDMS is built from.
+matplotlib (Agg backend) is imported only here, when a plot is asked for.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from simbench.leaderboard import build_leaderboard
+
+BOOTSTRAP_SAMPLES = 2000
+SUB_METRICS = (("NC", "nc"), ("DAC", "dac"), ("TTC", "ttc"), ("C", "comfort"), ("EP", "ep"), ("TLC", "tlc"))
+
+
+def bootstrap_interval(values: np.ndarray, level: float = 0.95, seed: int = 0) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean of `values`."""
+    values = np.asarray(values, float)
+    if len(values) < 2:
+        return float(values.mean()), float(values.mean())
+    rng = np.random.default_rng(seed)
+    means = values[rng.integers(0, len(values), (BOOTSTRAP_SAMPLES, len(values)))].mean(axis=1)
+    tail = 100.0 * (1.0 - level) / 2.0
+    return float(np.percentile(means, tail)), float(np.percentile(means, 100.0 - tail))
+
+
+def plot_leaderboard(records: list[dict[str, Any]], path: str | Path) -> None:
+    """Write the two-panel leaderboard figure (PNG, or any format matplotlib knows from the suffix)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cells: dict[tuple[str, str], list[float]] = defaultdict(list)
+    for record in records:
+        cells[(record["agent"], record["scenario"])].append(float(record["pdms"]))
+    agents = sorted({a for a, _ in cells})
+    scenarios = sorted({s for _, s in cells})
+    counts = [len(v) for v in cells.values()]
+    colours = plt.get_cmap("tab10")(np.arange(len(agents)) % 10)
+    width = 0.8 / len(agents)
+
+    fig, (left, right) = plt.subplots(
+        1, 2, figsize=(4.0 + 1.6 * len(scenarios) + 0.6 * len(agents), 5.0), width_ratios=[len(scenarios) + 1, 3]
+    )
+    for i, agent in enumerate(agents):
+        xs, means, low, high = [], [], [], []
+        for j, scenario in enumerate(scenarios):
+            values = cells.get((agent, scenario))
+            if not values:
+                continue
+            mean = float(np.mean(values))
+            lo, hi = bootstrap_interval(np.array(values))
+            xs.append(j + (i - (len(agents) - 1) / 2) * width)
+            means.append(mean)
+            low.append(mean - lo)
+            high.append(hi - mean)
+        left.bar(xs, means, width, yerr=[low, high], capsize=3, color=colours[i], label=agent)
+    left.set_xticks(range(len(scenarios)), scenarios, rotation=20, ha="right")
+    left.set_ylim(0, 1.05)
+    left.set_ylabel("PDMS (0-1, higher is better)")
+    left.set_title("PDMS per scenario (error bars: 95% bootstrap CI over episodes)", fontsize=10)
+    left.grid(axis="y", alpha=0.3)
+    left.legend(title="agent", fontsize=8, loc="lower left")
+
+    # An agent's last leaderboard row is its mean over scenarios (or its only scenario).
+    summary = {row["agent"]: row for row in build_leaderboard(records)}
+    for i, agent in enumerate(agents):
+        row = summary[agent]
+        xs = np.arange(len(SUB_METRICS)) + (i - (len(agents) - 1) / 2) * width
+        right.bar(xs, [row[key] for _, key in SUB_METRICS], width, color=colours[i], label=agent)
+    right.set_xticks(range(len(SUB_METRICS)), [label for label, _ in SUB_METRICS])
+    right.set_ylim(0, 1.05)
+    right.set_ylabel("fraction of episodes passing / mean score")
+    right.set_title("Sub-metrics, mean over scenarios", fontsize=10)
+    right.grid(axis="y", alpha=0.3)
+
+    spread = f"{min(counts)}" if min(counts) == max(counts) else f"{min(counts)}-{max(counts)}"
+    fig.suptitle(
+        f"simbench leaderboard: {len(records)} closed-loop episodes, {spread} per agent x scenario "
+        "(failed episodes count as 0)",
+        fontsize=11,
+    )
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
