@@ -24,7 +24,13 @@ from gymnasium import spaces
 from simbench.control import PLAN_STEPS, Control, Plan
 from simbench.geometry import box_corners, boxes_overlap
 from simbench.observe.bev import CHANNELS, BevConfig
-from simbench.observe.structured import AGENT_FEATURES, LANE_FEATURES, STATUS_DIM, StructuredConfig
+from simbench.observe.structured import (
+    AGENT_FEATURES,
+    LANE_FEATURES,
+    STATUS_DIM,
+    StructuredConfig,
+    StructuredObservation,
+)
 from simbench.runner import ClosedLoop
 from simbench.scenario import builtin_scenarios, load_scenario
 from simbench.scoring.collisions import bearing_from_ego
@@ -35,7 +41,8 @@ OBSERVATIONS = ("structured", "bev", "dict")
 ACTIONS = ("trajectory", "control")
 
 
-def _structured_space(config: StructuredConfig) -> spaces.Dict:
+def structured_space(config: StructuredConfig = StructuredConfig()) -> spaces.Dict:
+    """The 'structured' observation space (also what a learned agent rebuilds its policy from)."""
     big = np.float32(1e4)
     return spaces.Dict(
         {
@@ -47,6 +54,18 @@ def _structured_space(config: StructuredConfig) -> spaces.Dict:
             "command": spaces.Discrete(3),
         }
     )
+
+
+def structured_dict(s: StructuredObservation) -> dict[str, Any]:
+    """A StructuredObservation as a sample of :func:`structured_space` (the env's and a policy's input)."""
+    return {
+        "agents": s.agents,
+        "agent_mask": s.agent_mask.astype(np.int8),
+        "lanes": s.lanes,
+        "lane_mask": s.lane_mask.astype(np.int8),
+        "status": s.status,
+        "command": int(s.command),
+    }
 
 
 class SimbenchEnv(gym.Env):
@@ -65,13 +84,13 @@ class SimbenchEnv(gym.Env):
         self.loop = ClosedLoop(self.scenario, frozenset(inputs | {"status"}))
         bev = BevConfig()
         bev_space = spaces.Box(0, 255, (len(CHANNELS), bev.size, bev.size), np.uint8)
-        structured_space = _structured_space(StructuredConfig())
+        structured = structured_space()
         if observation == "structured":
-            self.observation_space = structured_space
+            self.observation_space = structured
         elif observation == "bev":
             self.observation_space = bev_space
         else:
-            self.observation_space = spaces.Dict({**structured_space.spaces, "bev": bev_space})
+            self.observation_space = spaces.Dict({**structured.spaces, "bev": bev_space})
         if action == "trajectory":
             low = np.tile(np.array([-10.0, -30.0, -np.pi], np.float32), (PLAN_STEPS, 1))
             high = np.tile(np.array([120.0, 30.0, np.pi], np.float32), (PLAN_STEPS, 1))
@@ -84,15 +103,7 @@ class SimbenchEnv(gym.Env):
         obs = self.loop.observe()
         result: dict[str, Any] = {}
         if obs.structured is not None:
-            s = obs.structured
-            result = {
-                "agents": s.agents,
-                "agent_mask": s.agent_mask.astype(np.int8),
-                "lanes": s.lanes,
-                "lane_mask": s.lane_mask.astype(np.int8),
-                "status": s.status,
-                "command": int(s.command),
-            }
+            result = structured_dict(obs.structured)
         if self.observation_mode == "bev":
             return obs.bev
         if obs.bev is not None:

@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from simbench.envs import register_envs
 
@@ -15,11 +16,19 @@ def test_one_env_per_scenario():
     assert "simbench/Merge-v0" in ids and "simbench/SumoMerge-v0" in ids and len(ids) == len(set(ids))
 
 
+FAST_ENVS = ("simbench/Merge-v0", "simbench/SumoMerge-v0")  # one per backend by default; CI runs the rest (slow)
+
+
 @pytest.mark.parametrize("observation", ["structured", "bev", "dict"])
-@pytest.mark.parametrize("env_name", ["simbench/Merge-v0", "simbench/SumoMerge-v0"])
+@pytest.mark.parametrize(
+    "env_name", [name if name in FAST_ENVS else pytest.param(name, marks=pytest.mark.slow) for name in register_envs()]
+)
 def test_check_env(env_name, observation):
+    """gymnasium's checker in every observation mode; stable-baselines3's in the modes a policy trains on."""
     env = gym.make(env_name, observation=observation)
     check_env(env.unwrapped, skip_render_check=True)
+    if observation != "dict":
+        sb3_check_env(env.unwrapped, warn=False)
 
 
 def test_reset_seed_is_deterministic_and_control_actions_move_the_ego():
