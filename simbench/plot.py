@@ -36,6 +36,7 @@ def plot_leaderboard(records: list[dict[str, Any]], path: str | Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
 
     cells: dict[tuple[str, str], list[float]] = defaultdict(list)
     for record in records:
@@ -49,25 +50,21 @@ def plot_leaderboard(records: list[dict[str, Any]], path: str | Path) -> None:
     fig, (left, right) = plt.subplots(
         1, 2, figsize=(4.0 + 1.6 * len(scenarios) + 0.6 * len(agents), 5.0), width_ratios=[len(scenarios) + 1, 3]
     )
-    for i, agent in enumerate(agents):
-        xs, means, low, high = [], [], [], []
-        for j, scenario in enumerate(scenarios):
-            values = cells.get((agent, scenario))
-            if not values:
-                continue
-            mean = float(np.mean(values))
-            lo, hi = bootstrap_interval(np.array(values))
-            xs.append(j + (i - (len(agents) - 1) / 2) * width)
-            means.append(mean)
-            low.append(mean - lo)
-            high.append(hi - mean)
-        left.bar(xs, means, width, yerr=[low, high], capsize=3, color=colours[i], label=agent)
-    left.set_xticks(range(len(scenarios)), scenarios, rotation=20, ha="right")
+    for j, scenario in enumerate(scenarios):
+        present = [agent for agent in agents if (agent, scenario) in cells]  # centred, without gaps
+        for k, agent in enumerate(present):
+            values = np.array(cells[(agent, scenario)])
+            mean = float(values.mean())
+            low, high = bootstrap_interval(values)
+            x = j + (k - (len(present) - 1) / 2) * width
+            colour = colours[agents.index(agent)]
+            bars = left.bar([x], [mean], width, yerr=[[mean - low], [high - mean]], capsize=3, color=colour)
+            left.bar_label(bars, fmt="%.2f", label_type="center", fontsize=7, color="white")
+    left.set_xticks(range(len(scenarios)), scenarios)
     left.set_ylim(0, 1.05)
     left.set_ylabel("PDMS (0-1, higher is better)")
     left.set_title("PDMS per scenario (error bars: 95% bootstrap CI over episodes)", fontsize=10)
     left.grid(axis="y", alpha=0.3)
-    left.legend(title="agent", fontsize=8, loc="lower left")
 
     # An agent's last leaderboard row is its mean over scenarios (or its only scenario).
     summary = {row["agent"]: row for row in build_leaderboard(records)}
@@ -87,7 +84,9 @@ def plot_leaderboard(records: list[dict[str, Any]], path: str | Path) -> None:
         "(failed episodes count as 0)",
         fontsize=11,
     )
-    fig.tight_layout()
+    handles = [Patch(color=colours[i], label=agent) for i, agent in enumerate(agents)]
+    fig.legend(handles=handles, loc="lower center", ncol=min(len(agents), 6), fontsize=9, frameon=False)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
