@@ -23,8 +23,12 @@ def no_pickle(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("the PPO loader must not unpickle anything")
 
-    for target, name in [(torch, "load"), (pickle, "load"), (pickle, "loads"), (pickle, "Unpickler")]:
+    class RefusingUnpickler(pickle.Unpickler):  # a class still, since libraries subclass it at import
+        load = refuse
+
+    for target, name in [(torch, "load"), (pickle, "load"), (pickle, "loads")]:
         monkeypatch.setattr(target, name, refuse)
+    monkeypatch.setattr(pickle, "Unpickler", RefusingUnpickler)
 
 
 def play(agent: PPOAgent) -> dict:
