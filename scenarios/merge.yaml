@@ -1,5 +1,5 @@
 name: merge
-description: Two-lane road with an on-ramp whose traffic merges in front of the ego (highway-env merge, more ramp vehicles).
+description: Two-lane road behind slower traffic, with a stream of on-ramp vehicles merging in around the ego (highway-env merge).
 backend: highway
 map: merge
 duration_s: 18
@@ -11,6 +11,8 @@ ego_speed: 25
 road:
   lanes_count: 2
 traffic:
-  vehicles_count: 6
+  vehicles_count: 8
+  main_speed: 22
   ramp_vehicles: 4
-  ramp_spacing: 22
+  ramp_offset: 30
+  ramp_spacing: 25

@@ -51,22 +51,26 @@ class IntersectionScene(_HarnessScene, IntersectionEnv):
 
 
 class RampMergeEnv(_HarnessScene, MergeGenericEnv):
-    """highway-env's merge with a stream of ramp vehicles instead of a single one."""
+    """highway-env's merge with a stream of ramp vehicles merging around the ego, and main-road traffic
+    at a configurable speed (highway-env's own is 30 m/s, faster than the ego, so nothing would interact)."""
 
     def _make_vehicles(self) -> None:
         super()._make_vehicles()
-        count = int(self.config.get("ramp_vehicles", 1))
-        spacing = float(self.config.get("ramp_spacing", 25.0))
+        ego = self.vehicle
+        main_speed = float(self.config["main_speed"])
+        for vehicle in self.road.vehicles:
+            if vehicle is not ego and isinstance(vehicle, IDMVehicle) and vehicle.lane_index[0] == "a":
+                vehicle.speed = main_speed + self.np_random.uniform(-2.0, 2.0)
+                vehicle.target_speed = vehicle.speed
+        self.road.vehicles = [v for v in self.road.vehicles if v is ego or v.lane_index[0] != "j"]  # re-spawn ramp
         ramp = self.road.network.get_lane(("j", "k", 0))
-        ego_longitudinal = self.vehicle.position[0]
-        for i in range(1, count):  # the parent spawned the first one
-            longitudinal = ego_longitudinal + 30.0 - i * spacing + self.np_random.uniform(-3.0, 3.0)
-            if longitudinal < 0:
-                break
-            vehicle = IDMVehicle(
-                self.road, ramp.position(longitudinal, 0.0), speed=18.0 + self.np_random.uniform(-2, 2)
-            )
-            vehicle.target_speed = 28.0 + self.np_random.uniform(-2, 2)
+        for i in range(int(self.config["ramp_vehicles"])):
+            longitudinal = ego.position[0] + float(self.config["ramp_offset"]) - i * float(self.config["ramp_spacing"])
+            longitudinal += self.np_random.uniform(-4.0, 4.0)
+            if not 0.0 <= longitudinal <= ramp.length:
+                continue
+            vehicle = IDMVehicle(self.road, ramp.position(longitudinal, 0.0), speed=18.0 + self.np_random.uniform(-2, 2))
+            vehicle.target_speed = main_speed + self.np_random.uniform(-2, 2)
             self.road.vehicles.append(vehicle)
 
 
@@ -140,7 +144,7 @@ def _bridge(line_from: np.ndarray, line_to: np.ndarray, n_points: int = 10) -> n
 
 # highway-env config keys that the harness sets from the spec's own fields.
 HARNESS_KEYS = {"simulation_frequency", "policy_frequency", "duration", "action", "observation", "offscreen_rendering"}
-EXTRA_KEYS = {"merge": {"ramp_vehicles": 1, "ramp_spacing": 25.0}}
+EXTRA_KEYS = {"merge": {"ramp_vehicles": 1, "ramp_spacing": 25.0, "ramp_offset": 30.0, "main_speed": 30.0}}
 # (low, high, integer) for the parameters the shipped scenarios tune; others are type-checked only.
 RANGES = {
     "lanes_count": (1, 8, True),
@@ -150,6 +154,8 @@ RANGES = {
     "vehicles_density": (0.01, 10.0, False),
     "spawn_probability": (0.0, 1.0, False),
     "ramp_spacing": (1.0, 500.0, False),
+    "ramp_offset": (-300.0, 300.0, False),
+    "main_speed": (0.0, 40.0, False),
     "ego_spacing": (0.1, 100.0, False),
 }
 
@@ -197,6 +203,7 @@ class HighwayBackend:
             "action": {"type": "ContinuousAction"},
             "offscreen_rendering": True,
         }
+        config.update(EXTRA_KEYS.get(spec.map, {}))
         config.update(spec.road)
         config.update(spec.traffic)
         self._base_config = config
