@@ -193,16 +193,34 @@ def collect(
             _collect_job(*job)
             if progress:
                 progress()
-    manifest = {
-        "expert": expert,
-        "scenarios": {spec.name: spec.to_dict() for spec in specs},
-        "seeds": [first_seed, first_seed + episodes - 1],
-        "noise_fraction": noise_fraction,
-        "code_version": _code_version(),
-        "shards": sorted(str(Path(job[4]).relative_to(out)) for job in jobs),
-        "frames": int(sum(np.load(job[4])["command"].shape[0] for job in jobs)),
-    }
-    (out / "manifest.json").write_text(json.dumps(manifest, indent=2))
+    return _update_manifest(out, expert, specs, [Path(job[4]) for job in jobs], first_seed, episodes, noise_fraction)
+
+
+def _update_manifest(
+    out: Path,
+    expert: str,
+    specs: list[ScenarioSpec],
+    shards: list[Path],
+    first_seed: int,
+    episodes: int,
+    noise_fraction: float,
+) -> dict[str, Any]:
+    """Add this collection to out/manifest.json (a dataset may be collected one scenario at a time)."""
+    path = out / "manifest.json"
+    manifest: dict[str, Any] = json.loads(path.read_text()) if path.exists() else {"scenarios": {}, "shards": []}
+    if manifest.get("expert", expert) != expert:
+        raise ValueError(f"{out} holds data of expert '{manifest['expert']}', not '{expert}'")
+    for spec in specs:
+        manifest["scenarios"][spec.name] = dict(
+            spec.to_dict(),
+            seeds=[first_seed, first_seed + episodes - 1],
+            noise_fraction=noise_fraction,
+            code_version=_code_version(),
+        )
+    manifest["expert"] = expert
+    manifest["shards"] = sorted(set(manifest["shards"]) | {str(p.relative_to(out)) for p in shards})
+    manifest["frames"] = int(sum(np.load(out / shard)["command"].shape[0] for shard in manifest["shards"]))
+    path.write_text(json.dumps(manifest, indent=2))
     return manifest
 
 

@@ -69,7 +69,9 @@ class RampMergeEnv(_HarnessScene, MergeGenericEnv):
             longitudinal += self.np_random.uniform(-4.0, 4.0)
             if not 0.0 <= longitudinal <= ramp.length:
                 continue
-            vehicle = IDMVehicle(self.road, ramp.position(longitudinal, 0.0), speed=18.0 + self.np_random.uniform(-2, 2))
+            vehicle = IDMVehicle(
+                self.road, ramp.position(longitudinal, 0.0), speed=18.0 + self.np_random.uniform(-2, 2)
+            )
             vehicle.target_speed = main_speed + self.np_random.uniform(-2, 2)
             self.road.vehicles.append(vehicle)
 
