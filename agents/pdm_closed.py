@@ -51,7 +51,7 @@ class PDMClosedAgent(Agent):
         targets = SPEED_FRACTIONS * max_speed
         candidates, known_road, owners = [], [], []
         for index, path in enumerate(paths):
-            gap, leader_speed = path.leader(world)
+            gap, leader_speed = path.leader(world, yield_to_merging=True)
             stations, _ = idm_rollout(path, world.ego.speed, targets, gap, leader_speed, dt=SIM_DT)
             candidates.append(poses_along(path, stations, SIM_DT))
             known_road.append(stations < path.stations[-1] - 1.0)  # past the map's end the road is unknown

@@ -23,7 +23,7 @@ from simbench.geometry import (
 from simbench.world import LaneType, Signal, World
 
 PATH_SPACING = 1.0  # metres between path points
-LATERAL_SETTLE_S = 4.0  # time to blend out the lateral offset (a lane change takes about this long)
+LATERAL_SETTLE_S = 4.0  # horizon over which the lateral offset is blended out
 MAX_LAT_ACCEL = 2.5  # m/s^2 allowed in curves when choosing speeds
 COMFORT_DECEL = 1.5  # m/s^2 used to slow down ahead of curves
 
@@ -50,9 +50,10 @@ class LanePath:
     width: float
     stop_station: float  # first red / yellow stop line ahead (inf if none)
 
-    def leader(self, world: World, lateral_margin: float = 0.3) -> tuple[float, float]:
+    def leader(self, world: World, lateral_margin: float = 0.3, yield_to_merging: bool = False) -> tuple[float, float]:
         """Bumper-to-bumper gap and along-path speed of the nearest agent ahead on this path (inf, 0 if none);
-        a red stop line counts as a stopped leader."""
+        a red stop line counts as a stopped leader. With yield_to_merging, a vehicle ahead on an adjacent
+        merging (ramp) lane counts as if already in this lane: it is about to cut in."""
         gap, speed = self.stop_station - self.ego_station - 0.5 * world.ego.length, 0.0
         agents = world.agents
         if len(agents):
@@ -63,6 +64,9 @@ class LanePath:
                 aligned = np.abs(wrap_angle(agents.heading[near] - path_heading)) < np.pi / 3
                 inside = (station > self.ego_station) & (station < self.stations[-1] - 1.0)
                 on_lane = np.abs(lateral) < 0.5 * self.width + lateral_margin
+                if yield_to_merging and not (world.lanes.types[list(self.lanes)] == LaneType.RAMP).any():
+                    ramp = world.lanes.lane_membership(agents.xy[near])[:, world.lanes.types == LaneType.RAMP]
+                    on_lane |= ramp.any(axis=1) & (np.abs(lateral) < 1.5 * self.width)
                 ahead = aligned & inside & on_lane
                 if ahead.any():
                     gaps = station[ahead] - self.ego_station - 0.5 * (world.ego.length + agents.length[near][ahead])
@@ -224,7 +228,9 @@ def poses_along(path: LanePath, stations: np.ndarray, dt: float = 0.1) -> np.nda
     k, n_steps = stations.shape
     t = (np.arange(n_steps) + 1) * dt
     u = np.clip(t / LATERAL_SETTLE_S, 0.0, 1.0)
-    offset = path.ego_offset * (1.0 - (3 * u**2 - 2 * u**3))  # smoothstep
+    # Quadratic decay: unlike a smoothstep it starts moving at once, so replanning every 0.5 s (which
+    # restarts the profile) still finishes a lane change instead of creeping across the lane line.
+    offset = path.ego_offset * (1.0 - u) ** 2
     centre, heading = interpolate_polyline(path.points, stations.reshape(-1))
     centre, heading = centre.reshape(k, n_steps, 2), heading.reshape(k, n_steps)
     normal = np.stack([-np.sin(heading), np.cos(heading)], -1)

@@ -1,5 +1,5 @@
 # Ego-status-only baseline on the teacher's data. Train: simbench train ego-mlp -c configs/ego-mlp.yaml
-data: data/v1
+data: data/v2
 output: agents/weights/ego-mlp.safetensors
 run_dir: runs/ego-mlp
 seed: 0

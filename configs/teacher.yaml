@@ -1,7 +1,7 @@
 # DistillDrive teacher (privileged, structured input). Train: simbench train teacher -c configs/teacher.yaml
 # Data: simbench collect -s highway -s merge -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
-#         --episodes 40 --seed 0 --noise 0.3 --workers 2 --out data/v1
-data: data/v1
+#         --episodes 40 --seed 0 --noise 0.3 --workers 2 --out data/v2
+data: data/v2
 output: agents/weights/teacher.safetensors   # relative to the repository root
 run_dir: runs/teacher
 seed: 0

@@ -1,5 +1,5 @@
 name: merge
-description: Two-lane road behind slower traffic, with a stream of on-ramp vehicles merging in around the ego (highway-env merge).
+description: Two-lane road with on-ramp vehicles merging in around the ego and main-road traffic at the ego's speed (highway-env merge).
 backend: highway
 map: merge
 duration_s: 18
@@ -12,7 +12,7 @@ road:
   lanes_count: 2
 traffic:
   vehicles_count: 8
-  main_speed: 22
-  ramp_vehicles: 4
+  main_speed: 25
+  ramp_vehicles: 3
   ramp_offset: 30
-  ramp_spacing: 25
+  ramp_spacing: 30
