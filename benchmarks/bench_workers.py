@@ -9,7 +9,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from simbench.runner import Job, iter_results
+from simbench.executors import iter_results
+from simbench.runner import Job
 
 
 def main() -> None:

@@ -63,9 +63,9 @@ def run(
 
     from simbench.agent import load_agent_class
     from simbench.backends import check_spec
-    from simbench.executors import EXECUTORS
+    from simbench.executors import EXECUTORS, iter_results
     from simbench.leaderboard import build_leaderboard, repair_results
-    from simbench.runner import Job, iter_results, job_key
+    from simbench.runner import Job, job_key
     from simbench.scenario import load_scenario
 
     if executor not in EXECUTORS:
@@ -132,20 +132,8 @@ def _print_table(rows: list[dict], console) -> None:
     from rich.table import Table
 
     table = Table(title="simbench summary (scores are 0-1 fractions)")
-    columns = [
-        "agent",
-        "scenario",
-        "episodes",
-        "failures",
-        "nc",
-        "dac",
-        "ttc",
-        "comfort",
-        "ep",
-        "pdms",
-        "collision_rate",
-        "at_fault_rate",
-    ]
+    from simbench.leaderboard import COLUMNS as columns
+
     for column in columns:
         table.add_column(column, justify="left" if column in ("agent", "scenario") else "right")
     for row in rows:

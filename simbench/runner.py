@@ -15,7 +15,7 @@ import threading
 import time
 import traceback
 from collections import deque
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -377,20 +377,6 @@ def run_episode(
     record.update(score.to_dict())
     record["wall_s"] = time.perf_counter() - started
     return record
-
-
-def iter_results(
-    jobs: Iterable[Job],
-    workers: int = 1,
-    executor: str = "process",
-    save_traces: str | None = None,
-    plan_timeout: float | None = DEFAULT_PLAN_TIMEOUT,
-    **options: Any,
-) -> Iterator[dict[str, Any]]:
-    """Run jobs, yielding each result record as soon as its episode finishes (see simbench.executors)."""
-    from simbench.executors import iter_results as _iter_results
-
-    yield from _iter_results(jobs, workers, executor, save_traces, plan_timeout, **options)
 
 
 def job_key(record: dict[str, Any]) -> tuple[str, str, int]:

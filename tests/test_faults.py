@@ -12,7 +12,8 @@ import time
 
 import pytest
 
-from simbench.runner import Job, iter_results
+from simbench.executors import iter_results
+from simbench.runner import Job
 
 SHORT = "tests/data/merge-short.yaml"
 T = "tests.agents_for_tests:"

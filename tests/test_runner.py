@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from simbench.runner import Job, iter_results, run_episode
+from simbench.executors import iter_results
+from simbench.runner import Job, run_episode
 from simbench.trace import Trace
 
 SHORT = "tests/data/merge-short.yaml"

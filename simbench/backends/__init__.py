@@ -19,6 +19,20 @@ class Backend(Protocol):
     def close(self) -> None: ...
 
 
+def snapshot(backend, agents) -> World:
+    """The World of a backend's current state (both backends keep t, step_index, ego, lanes, route, signals)."""
+    return World(
+        t=backend.t,
+        step=backend.step_index,
+        ego=backend.ego,
+        agents=agents,
+        lanes=backend.lanes,
+        route=backend.route,
+        signals=backend.signals,
+        speed_range=backend.spec.speed_range,
+    )
+
+
 def make_backend(spec: ScenarioSpec) -> Backend:
     """The backend named by the spec; imported lazily so SUMO is only loaded when used."""
     if spec.backend == "highway":

@@ -20,6 +20,7 @@ from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Obstacle
 
+from simbench.backends import snapshot
 from simbench.control import Control, bicycle_step
 from simbench.errors import UserError
 from simbench.geometry import wrap_angle
@@ -387,16 +388,7 @@ class HighwayBackend:
             )
         else:
             agents = Agents.empty()
-        return World(
-            t=self.t,
-            step=self.step_index,
-            ego=self.ego,
-            agents=agents,
-            lanes=self.lanes,
-            route=self.route,
-            signals=self.signals,
-            speed_range=self.spec.speed_range,
-        )
+        return snapshot(self, agents)
 
     def close(self) -> None:
         self.env.close()

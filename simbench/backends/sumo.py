@@ -24,6 +24,7 @@ import numpy as np
 import sumolib
 from libsumo import constants as tc
 
+from simbench.backends import snapshot
 from simbench.control import Control, bicycle_step
 from simbench.errors import UserError
 from simbench.geometry import interpolate_polyline, wrap_angle
@@ -506,16 +507,7 @@ class SumoBackend:
             )
         else:
             agents = Agents.empty()
-        return World(
-            t=self.t,
-            step=self.step_index,
-            ego=self.ego,
-            agents=agents,
-            lanes=self.lanes,
-            route=self.route,
-            signals=self.signals,
-            speed_range=self.spec.speed_range,
-        )
+        return snapshot(self, agents)
 
     def _shutdown(self) -> None:
         global _active
