@@ -39,7 +39,8 @@ class TeacherAgent(Agent):
         from agents.distilldrive.model import Teacher, TeacherConfig
 
         torch.set_num_threads(1)
-        path = Path(os.environ.get("SIMBENCH_TEACHER_WEIGHTS", WEIGHTS / self.weights_file))
+        override = os.environ.get("SIMBENCH_TEACHER_WEIGHTS") if type(self) is TeacherAgent else None
+        path = Path(override or WEIGHTS / self.weights_file)
         state, metadata = load_weights(path)
         self.model = Teacher(TeacherConfig(**metadata["model"]), state["planner.anchors"])
         self.model.load_state_dict(state)
@@ -57,6 +58,27 @@ class TeacherAgent(Agent):
             modes = out["trajectories"][0].numpy().astype(float)
             scores = out["logits"][0].softmax(-1).numpy().astype(float)
         return Plan(modes[chosen], modes=modes, mode_scores=scores)
+
+
+class TeacherNoRLAgent(TeacherAgent):
+    """Ablation: the teacher trained without RL status optimisation (configs/teacher-no-rl.yaml)."""
+
+    name = "teacher-no-rl"
+    weights_file = "teacher-no-rl.safetensors"
+
+
+class TeacherFocalAgent(TeacherAgent):
+    """Ablation: hard-label focal classification instead of the KL soft labels (configs/teacher-focal.yaml)."""
+
+    name = "teacher-focal"
+    weights_file = "teacher-focal.safetensors"
+
+
+class TeacherNoRecoveryAgent(TeacherAgent):
+    """Ablation: trained without the episodes that carry control noise (configs/teacher-no-recovery.yaml)."""
+
+    name = "teacher-no-recovery"
+    weights_file = "teacher-no-recovery.safetensors"
 
 
 class EgoMLPAgent(Agent):

@@ -42,12 +42,14 @@ def seed_of(path: Path) -> int:
 class FrameDataset(Dataset):
     """All frames of the given shards in memory, as float32 / bool / int64 tensors."""
 
-    def __init__(self, paths: list[Path], keys: tuple[str, ...] = TEACHER_KEYS) -> None:
+    def __init__(self, paths: list[Path], keys: tuple[str, ...] = TEACHER_KEYS, recovery_data: bool = True) -> None:
         if not paths:
             raise UserError("the dataset split is empty: collect more episodes or change the validation share")
         arrays: dict[str, list[np.ndarray]] = {key: [] for key in keys}
         for path in paths:
             with np.load(path) as shard:
+                if not recovery_data and shard["noisy"].any():
+                    continue  # an episode with injected control noise
                 for key in keys:
                     arrays[key].append(shard[key])
         self.tensors = {key: torch.from_numpy(np.concatenate(value)) for key, value in arrays.items()}

@@ -114,7 +114,8 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
     # -- data and vocabulary ----------------------------------------------------------------------
     paths = shard_paths(Path(config["data"]), config.get("scenarios"))
     train_paths, val_paths = split(paths, float(config.get("validation_share", 0.1)))
-    train_set, val_set = FrameDataset(train_paths), FrameDataset(val_paths)
+    train_set = FrameDataset(train_paths, recovery_data=bool(config.get("recovery_data", True)))
+    val_set = FrameDataset(val_paths)
     anchors = build_vocabulary(
         train_set.tensors["expert_plan"].numpy(), train_set.tensors["command"].numpy(), int(config["seed"])
     )
