@@ -173,3 +173,14 @@ def test_collect_train_run_pipeline(tmp_path, monkeypatch):
     record = run_episode(Job("teacher", "tests/data/merge-short.yaml", 5))
     assert record["failure"] is None and record["steps"] > 0
     assert json.loads(json.dumps(record))["agent"] == "teacher"
+
+
+@pytest.mark.parametrize("agent", ["teacher", "ego-mlp"])
+def test_shipped_weights_drive_an_episode(agent, tmp_path, monkeypatch):
+    from simbench.runner import Job, run_episode
+
+    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path / "cache"))
+    monkeypatch.delenv("SIMBENCH_TEACHER_WEIGHTS", raising=False)
+    record = run_episode(Job(agent, "tests/data/merge-short.yaml", 0))
+    assert record["failure"] is None, record["failure"]
+    assert record["progress_m"] > 50.0  # it drives: 6 s at about 25 m/s
