@@ -148,11 +148,12 @@ def leaderboard(
     plot: Path | None = typer.Option(
         None, "--plot", help="Write a figure here (e.g. leaderboard.png): PDMS with 95% bootstrap CIs, sub-metrics."
     ),
+    markdown: Path | None = typer.Option(None, "--markdown", help="Write the leaderboard as a Markdown table."),
 ) -> None:
     """Aggregate results into one row per agent x scenario, plus a mean row per agent."""
     from rich.console import Console
 
-    from simbench.leaderboard import build_leaderboard, read_results, write_csv
+    from simbench.leaderboard import build_leaderboard, read_results, write_csv, write_markdown
 
     try:
         records = read_results(results)
@@ -165,6 +166,9 @@ def leaderboard(
     if csv:
         write_csv(rows, csv)
         typer.echo(f"wrote {csv}")
+    if markdown:
+        write_markdown(rows, markdown)
+        typer.echo(f"wrote {markdown}")
     if plot:
         from simbench.plot import plot_leaderboard
 

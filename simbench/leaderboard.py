@@ -132,3 +132,13 @@ def write_csv(rows: list[dict[str, Any]], path: str | Path) -> None:
         writer.writeheader()
         for row in rows:
             writer.writerow({k: (f"{v:.4f}" if isinstance(v, float) else v) for k, v in row.items()})
+
+
+def write_markdown(rows: list[dict[str, Any]], path: str | Path) -> None:
+    """The leaderboard columns (plus TLC) as a Markdown table, for READMEs and papers."""
+    columns = COLUMNS + ["tlc"]
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    for row in rows:
+        cells = [f"{row[c]:.3f}" if isinstance(row[c], float) else str(row[c]) for c in columns]
+        lines.append("| " + " | ".join(cells) + " |")
+    Path(path).write_text("\n".join(lines) + "\n")

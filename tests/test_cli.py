@@ -80,6 +80,12 @@ def test_run_then_leaderboard_csv(tmp_path, monkeypatch):
     rows = list(csv.DictReader(table.open()))
     assert list(rows[0])[: len(COLUMNS)] == COLUMNS
     assert rows[0]["agent"] == "constant-velocity" and rows[0]["episodes"] == "2"
+    markdown = tmp_path / "board.md"
+    assert simbench("leaderboard", str(out), "--markdown", str(markdown), env=env).returncode == 0
+    lines = markdown.read_text().splitlines()
+    assert (
+        lines[0].startswith("| agent | scenario | episodes") and "| constant-velocity | merge-short | 2 |" in lines[2]
+    )
 
 
 def test_truncated_last_line_is_dropped_with_warning(tmp_path):
