@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from simbench.control import Plan
-from simbench.world import Command, EgoState, LaneMap, Route, World
+from simbench.world import Command, LaneMap, Route, World
 
 EGO_FIELDS = ("x", "y", "heading", "speed", "accel", "yaw_rate", "steer", "length", "width")
 
@@ -49,9 +49,6 @@ class Trace:
     @property
     def agent_valid(self) -> np.ndarray:
         return self.agent_ids >= 0
-
-    def ego_state(self, step: int) -> EgoState:
-        return EgoState(*(float(v) for v in self.ego[step]))
 
     @classmethod
     def from_worlds(cls, worlds: list[World], plans: list[tuple[int, Plan, float]], meta: dict[str, Any]) -> Trace:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from simbench.geometry import box_corners, to_local
+from simbench.geometry import to_local
 from simbench.world import Signal, World
 
 CHANNELS = (
@@ -131,10 +131,3 @@ class BevRenderer:
         local = to_local(corners.reshape(-1, 2), ego.xy, ego.heading)
         pixels = np.round(self.to_pixels(local)).astype(np.int32).reshape(-1, 4, 2)
         cv2.fillPoly(channel, list(pixels), 255)
-
-
-def ego_box_pixels(renderer: BevRenderer, world: World) -> np.ndarray:
-    """Pixel corners of the ego box in its own BEV (for overlays)."""
-    ego = world.ego
-    corners = box_corners(0.0, 0.0, 0.0, ego.length, ego.width)
-    return renderer.to_pixels(corners)
