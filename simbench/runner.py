@@ -7,6 +7,7 @@ many of them (serial, a supervised process pool, Ray) live in :mod:`simbench.exe
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -282,8 +283,26 @@ def _at_fault_collision(world: World) -> bool:
     return any(c.at_fault and not c.static_object for c in collisions)
 
 
+@functools.cache
+def code_digest() -> str:
+    """Digest of every simbench, agents and scenarios source file.
+
+    The reference progress depends on the simulator, tracker and expert code, not only on
+    the spec: a code change must not reuse references computed by older code.
+    """
+    root = Path(__file__).resolve().parent.parent
+    digest = hashlib.sha256(__version__.encode())
+    for package in ("simbench", "agents", "scenarios"):
+        for path in sorted((root / package).rglob("*")):
+            if path.suffix in (".py", ".yaml", ".xml"):
+                digest.update(str(path.relative_to(root)).encode())
+                digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
 def _reference_key(spec: ScenarioSpec, seed: int) -> Path:
-    digest = hashlib.sha256(json.dumps([spec.to_dict(), __version__], sort_keys=True).encode()).hexdigest()[:16]
+    key = json.dumps([spec.to_dict(), code_digest()], sort_keys=True)
+    digest = hashlib.sha256(key.encode()).hexdigest()[:16]
     return cache_dir() / "reference" / f"{spec.name}-{digest}" / f"{seed}.json"
 
 

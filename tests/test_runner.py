@@ -59,3 +59,16 @@ def test_saved_trace_rescores_identically(tmp_path):
     assert len(trace) == record["steps"] + 1
     assert score_trace(trace, record["reference_progress_m"]).pdms == record["pdms"]
     assert trace.plan_modes is not None and trace.plan_poses.shape[1:] == (8, 3)
+
+
+def test_reference_cache_is_keyed_by_code_version(monkeypatch):
+    from simbench import runner
+    from simbench.scenario import load_scenario
+
+    spec = load_scenario(SHORT)
+    assert runner.code_digest() == runner.code_digest()
+    monkeypatch.setattr(runner, "code_digest", lambda: "older-code")
+    before = runner._reference_key(spec, 3)
+    monkeypatch.setattr(runner, "code_digest", lambda: "newer-code")
+    after = runner._reference_key(spec, 3)
+    assert before != after and before.name == after.name == "3.json"
