@@ -1,13 +1,22 @@
 #!/usr/bin/env bash
-# The README leaderboard: every shipped agent x scenario x 50 seeds (1000..1049) with 2 workers.
-# Usage: bash benchmarks/leaderboard_grid.sh OUT_DIR
+# The README leaderboard: every shipped agent x scenario x 50 seeds (1000..1049, never used in
+# training: data/v2 uses seeds 0..39) with 2 workers, then the teacher ablations on fewer seeds.
+# Usage: bash benchmarks/leaderboard_grid.sh OUT_DIR [ABLATION_EPISODES]
 set -euo pipefail
 out=${1:-leaderboard-run}
+ablation_episodes=${2:-20}
 mkdir -p "$out"
 scenarios=(-s highway -s merge -s roundabout -s intersection -s sumo-merge -s sumo-intersection)
 start=$(date +%s)
-for agent in pdm-closed idm constant-velocity; do
-  simbench run --agent "$agent" "${scenarios[@]}" --episodes 50 --seed 1000 --workers 2 --out "$out/$agent.jsonl"
+# pdm-closed first: its runs fill the EP reference cache that every other agent is scored against.
+for agent in pdm-closed idm constant-velocity teacher ego-mlp ppo; do
+  simbench run --agent "$agent" "${scenarios[@]}" --episodes 50 --seed 1000 --workers 2 \
+    --out "$out/$agent.jsonl" --resume
 done
-echo "grid wall time: $(( $(date +%s) - start )) s"
-simbench leaderboard "$out"/*.jsonl --csv "$out/leaderboard.csv"
+echo "grid wall time (6 agents x 6 scenarios x 50 seeds): $(( $(date +%s) - start )) s"
+for agent in teacher-no-rl teacher-focal teacher-no-recovery; do
+  simbench run --agent "$agent" "${scenarios[@]}" --episodes "$ablation_episodes" --seed 1000 --workers 2 \
+    --out "$out/ablations/$agent.jsonl" --resume
+done
+echo "total wall time with ablations: $(( $(date +%s) - start )) s"
+simbench leaderboard "$out"/*.jsonl --csv "$out/leaderboard.csv" --markdown "$out/leaderboard.md"
