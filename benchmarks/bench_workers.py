@@ -21,6 +21,7 @@ def main() -> None:
     args = parser.parse_args()
     jobs = [Job(args.agent, args.scenario, seed) for seed in range(args.episodes)]
     list(iter_results([Job("pdm-closed", args.scenario, seed) for seed in range(args.episodes)], workers=2))
+    list(iter_results(jobs[:1], workers=1, executor="serial"))  # imports and scene setup out of the timing
     rates = {}
     for label, workers, executor in (("serial", 1, "serial"), ("process x2", 2, "process")):
         started = time.perf_counter()

@@ -9,11 +9,11 @@ mkdir -p "$out"
 scenarios=(-s highway -s merge -s roundabout -s intersection -s sumo-merge -s sumo-intersection)
 start=$(date +%s)
 # pdm-closed first: its runs fill the EP reference cache that every other agent is scored against.
-for agent in pdm-closed idm constant-velocity teacher ego-mlp ppo; do
+for agent in pdm-closed idm constant-velocity teacher teacher-bc ego-mlp ppo; do
   simbench run --agent "$agent" "${scenarios[@]}" --episodes 50 --seed 1000 --workers 2 \
     --out "$out/$agent.jsonl" --resume
 done
-echo "grid wall time (6 agents x 6 scenarios x 50 seeds): $(( $(date +%s) - start )) s"
+echo "grid wall time (7 agents x 6 scenarios x 50 seeds): $(( $(date +%s) - start )) s"
 for agent in teacher-no-rl teacher-focal teacher-no-recovery; do
   simbench run --agent "$agent" "${scenarios[@]}" --episodes "$ablation_episodes" --seed 1000 --workers 2 \
     --out "$out/ablations/$agent.jsonl" --resume

@@ -1,7 +1,22 @@
-# DistillDrive teacher (privileged, structured input). Train: simbench train teacher -c configs/teacher.yaml
+# DistillDrive teacher (privileged, structured input), the shipped `teacher`. Train: simbench train teacher -c configs/teacher.yaml
 # Data: simbench collect -s highway -s merge -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
 #         --episodes 40 --seed 0 --noise 0.3 --workers 2 --out data/v2
-data: data/v2
+# DAgger data, driven by `teacher-bc` (configs/teacher-bc.yaml) and labelled by the expert:
+#   simbench collect -s highway -s merge -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
+#         --episodes 40 --seed 40 --driver teacher-bc --workers 2 --out data/v2-dagger
+# Second DAgger round, driven by the round-1 teacher (configs/teacher-dagger1.yaml):
+#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger1.safetensors simbench collect -s highway -s merge \
+#         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
+#         --episodes 40 --seed 80 --driver teacher --workers 2 --out data/v2-dagger2
+# Third DAgger round, driven by the round-2 teacher (configs/teacher-dagger2.yaml):
+#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger2.safetensors simbench collect -s highway -s merge \
+#         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
+#         --episodes 40 --seed 120 --driver teacher --workers 2 --out data/v2-dagger3
+# Fourth DAgger round, driven by the round-3 teacher (configs/teacher-dagger3.yaml):
+#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger3.safetensors simbench collect -s highway -s merge \
+#         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
+#         --episodes 40 --seed 160 --driver teacher --workers 2 --out data/v2-dagger4
+data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4]   # each folder split on its own
 output: agents/weights/teacher.safetensors   # relative to the repository root
 run_dir: runs/teacher
 seed: 0

@@ -236,6 +236,9 @@ def collect(
     expert: str = typer.Option("pdm-closed", help="The agent whose plans are the labels."),
     noise: float = typer.Option(0.0, min=0.0, max=1.0, help="Share of episodes with control noise (recovery data)."),
     workers: int = typer.Option(1, min=1, help="Worker processes."),
+    driver: str | None = typer.Option(
+        None, help="Agent whose plans are executed while the expert's are recorded (DAgger); default: the expert."
+    ),
 ) -> None:
     """Roll out an expert and store 2 Hz training frames; existing shards are kept (resumable)."""
     from rich.progress import Progress
@@ -246,6 +249,8 @@ def collect(
 
     try:
         load_agent_class(expert)
+        if driver:
+            load_agent_class(driver)
         for name in scenario:
             load_scenario(name)
     except UserError as error:
@@ -253,7 +258,15 @@ def collect(
     with Progress() as progress:
         task = progress.add_task("collecting episodes", total=len(scenario) * episodes)
         manifest = run_collect(
-            list(scenario), episodes, seed, out, expert, noise, workers, progress=lambda: progress.advance(task)
+            list(scenario),
+            episodes,
+            seed,
+            out,
+            expert,
+            noise,
+            workers,
+            progress=lambda: progress.advance(task),
+            driver=driver,
         )
         progress.update(task, completed=len(scenario) * episodes)
     typer.echo(f"{manifest['frames']} frames in {len(manifest['shards'])} shards under {out}")

@@ -9,6 +9,10 @@ an existing shard is skipped, so an interrupted collection resumes where it stop
 Recovery data: with ``noise_fraction`` > 0 that share of episodes gets bursts of
 noise in the executed control while the expert's clean plan is still the label,
 so a learner sees how to come back from states the expert never visits.
+
+DAgger (Ross et al., 2011): with a ``driver`` the driver's plans are executed and
+the expert's plans are only recorded, so the labels cover the states that the
+learner itself drives into, mistakes included.
 """
 
 from __future__ import annotations
@@ -100,11 +104,17 @@ def _future(worlds: list[World], step: int, stride: int, ids: np.ndarray) -> tup
     return ego, ego_valid, agents, agents_valid
 
 
-def collect_episode(spec: ScenarioSpec, seed: int, expert: str, noisy: bool) -> dict[str, np.ndarray]:
-    """Roll out the expert once and return the frame arrays of one shard."""
+def collect_episode(
+    spec: ScenarioSpec, seed: int, expert: str, noisy: bool, driver: str | None = None
+) -> dict[str, np.ndarray]:
+    """Roll out one episode and return the frame arrays of one shard; the expert's plans are the labels,
+    the driver's (default: the expert's) are executed."""
     agent = make_agent(expert)
-    loop = ClosedLoop(spec, frozenset(agent.inputs | {"structured", "bev"}))
+    driving = make_agent(driver) if driver and driver != expert else agent
+    loop = ClosedLoop(spec, frozenset(agent.inputs | driving.inputs | {"structured", "bev"}))
     agent.reset(spec, seed)
+    if driving is not agent:
+        driving.reset(spec, seed)
     loop.reset(seed)
     if noisy:
         loop.control_noise = ControlNoise(seed, spec.dt)
@@ -134,7 +144,7 @@ def collect_episode(spec: ScenarioSpec, seed: int, expert: str, noisy: bool) -> 
                     decision=decision_label(plan.poses),
                 )
             )
-        loop.apply(plan)
+        loop.apply(plan if driving is agent else driving.act(observation))
     shard: dict[str, np.ndarray] = {}
     for key in frames[0]:
         shard[key] = np.stack([np.asarray(frame[key]) for frame in frames])
@@ -168,6 +178,7 @@ def collect(
     noise_fraction: float = 0.0,
     workers: int = 1,
     progress=None,
+    driver: str | None = None,
 ) -> dict[str, Any]:
     """Collect shards for every (scenario, seed); returns the manifest (also written to out/manifest.json)."""
     out.mkdir(parents=True, exist_ok=True)
@@ -177,7 +188,7 @@ def collect(
         for seed in range(first_seed, first_seed + episodes):
             noisy = bool(np.random.default_rng(seed).random() < noise_fraction)
             path = out / spec.name / f"seed{seed}.npz"
-            jobs.append((name, seed, expert, noisy, str(path)))
+            jobs.append((name, seed, expert, noisy, str(path), driver))
     todo = [job for job in jobs if not Path(job[4]).exists()]
     if workers > 1:
         from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -193,12 +204,14 @@ def collect(
             _collect_job(*job)
             if progress:
                 progress()
-    return _update_manifest(out, expert, specs, [Path(job[4]) for job in jobs], first_seed, episodes, noise_fraction)
+    shards = [Path(job[4]) for job in jobs]
+    return _update_manifest(out, expert, driver or expert, specs, shards, first_seed, episodes, noise_fraction)
 
 
 def _update_manifest(
     out: Path,
     expert: str,
+    driver: str,
     specs: list[ScenarioSpec],
     shards: list[Path],
     first_seed: int,
@@ -215,6 +228,7 @@ def _update_manifest(
             spec.to_dict(),
             seeds=[first_seed, first_seed + episodes - 1],
             noise_fraction=noise_fraction,
+            driver=driver,
             code_version=_code_version(),
         )
     manifest["expert"] = expert
@@ -224,8 +238,8 @@ def _update_manifest(
     return manifest
 
 
-def _collect_job(scenario: str, seed: int, expert: str, noisy: bool, path: str) -> None:
-    shard = collect_episode(load_scenario(scenario), seed, expert, noisy)
+def _collect_job(scenario: str, seed: int, expert: str, noisy: bool, path: str, driver: str | None) -> None:
+    shard = collect_episode(load_scenario(scenario), seed, expert, noisy, driver)
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = target.with_suffix(f".{os.getpid()}.tmp.npz")

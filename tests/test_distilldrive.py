@@ -154,8 +154,11 @@ def test_collect_train_run_pipeline(tmp_path, monkeypatch):
     again = collect(["tests/data/merge-short.yaml"], 2, 0, tmp_path / "data")  # resumes: nothing to redo
     assert again["frames"] == manifest["frames"]
 
+    dagger = collect(["tests/data/merge-short.yaml"], 2, 2, tmp_path / "dagger", driver="constant-velocity")
+    assert dagger["scenarios"]["merge-short"]["driver"] == "constant-velocity"
+
     config = {
-        "data": str(tmp_path / "data"),
+        "data": [str(tmp_path / "data"), str(tmp_path / "dagger")],
         "output": str(tmp_path / "teacher.safetensors"),
         "run_dir": str(tmp_path / "run"),
         "epochs": 1,
@@ -166,6 +169,8 @@ def test_collect_train_run_pipeline(tmp_path, monkeypatch):
     }
     (tmp_path / "teacher.yaml").write_text(yaml.safe_dump(config))
     load_trainer("teacher")(tmp_path / "teacher.yaml", None)
+    metadata = load_weights(tmp_path / "teacher.safetensors")[1]
+    assert metadata["train_frames"] + metadata["val_frames"] == manifest["frames"] + dagger["frames"]
     log = (tmp_path / "run" / "log.csv").read_text()
     assert "val_l2_3s" in log and "val_collision_rate" in log
 
@@ -175,7 +180,23 @@ def test_collect_train_run_pipeline(tmp_path, monkeypatch):
     assert json.loads(json.dumps(record))["agent"] == "teacher"
 
 
-@pytest.mark.parametrize("agent", ["teacher", "ego-mlp"])
+def test_dagger_executes_the_driver_and_labels_with_the_expert(tmp_path, monkeypatch):
+    from simbench.collect import collect_episode
+    from simbench.scenario import load_scenario
+
+    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path / "cache"))
+    spec = load_scenario("tests/data/merge-short.yaml")
+    own = collect_episode(spec, 3, "pdm-closed", noisy=False)
+    dagger = collect_episode(spec, 3, "pdm-closed", noisy=False, driver="constant-velocity")
+    np.testing.assert_allclose(dagger["expert_plan"][0], own["expert_plan"][0], atol=1e-6)  # same start, same label
+    speed = dagger["status"][:, 6]
+    driven = dagger["ego_future"][..., 0] / (0.5 * np.arange(1, 9))  # mean speed up to each future pose
+    valid = dagger["ego_future_valid"]
+    np.testing.assert_allclose(driven[valid], np.broadcast_to(speed[:, None], driven.shape)[valid], rtol=0.02)
+    assert np.abs(dagger["ego_future"][..., 2][valid]).max() < 1e-3  # constant velocity never turns
+
+
+@pytest.mark.parametrize("agent", ["teacher", "teacher-bc", "ego-mlp"])
 def test_shipped_weights_drive_an_episode(agent, tmp_path, monkeypatch):
     from simbench.runner import Job, run_episode
 

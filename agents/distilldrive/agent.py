@@ -60,6 +60,14 @@ class TeacherAgent(Agent):
         return Plan(modes[chosen], modes=modes, mode_scores=scores)
 
 
+class TeacherBCAgent(TeacherAgent):
+    """The teacher before DAgger: behaviour cloning on the expert's own episodes (configs/teacher-bc.yaml);
+    it drives the DAgger collection whose data the shipped teacher adds."""
+
+    name = "teacher-bc"
+    weights_file = "teacher-bc.safetensors"
+
+
 class TeacherNoRLAgent(TeacherAgent):
     """Ablation: the teacher trained without RL status optimisation (configs/teacher-no-rl.yaml)."""
 

@@ -64,6 +64,19 @@ class FrameDataset(Dataset):
         return {key: tensor[index] for key, tensor in self.tensors.items()}
 
 
+def split_roots(
+    roots: str | list[str], validation_share: float, scenarios: list[str] | None = None
+) -> tuple[list[Path], list[Path]]:
+    """Train / validation shards of one or several dataset folders, each split on its own (so adding a
+    DAgger folder leaves the expert data's validation split unchanged)."""
+    train, val = [], []
+    for root in [roots] if isinstance(roots, str) else roots:
+        own_train, own_val = split(shard_paths(Path(root), scenarios), validation_share)
+        train += own_train
+        val += own_val
+    return train, val
+
+
 def split(paths: list[Path], validation_share: float) -> tuple[list[Path], list[Path]]:
     """Per scenario, the highest seeds go to validation."""
     train, val = [], []

@@ -20,7 +20,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from safetensors.torch import save_file
 from torch.utils.data import DataLoader
 
-from agents.distilldrive.data import FrameDataset, shard_paths, split
+from agents.distilldrive.data import FrameDataset, split_roots
 from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss
 from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
 from agents.distilldrive.vocab import build_vocabulary, command_modes
@@ -112,8 +112,9 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
     torch.set_num_threads(int(config.get("threads", 2)))
 
     # -- data and vocabulary ----------------------------------------------------------------------
-    paths = shard_paths(Path(config["data"]), config.get("scenarios"))
-    train_paths, val_paths = split(paths, float(config.get("validation_share", 0.1)))
+    train_paths, val_paths = split_roots(
+        config["data"], float(config.get("validation_share", 0.1)), config.get("scenarios")
+    )
     train_set = FrameDataset(train_paths, recovery_data=bool(config.get("recovery_data", True)))
     val_set = FrameDataset(val_paths)
     anchors = build_vocabulary(
@@ -201,8 +202,9 @@ def train_ego_mlp(config_path: Path, out: Path | None = None) -> None:
     run_dir = Path(out or config.get("run_dir", "runs/ego-mlp"))
     run_dir.mkdir(parents=True, exist_ok=True)
     generator = seed_everything(int(config["seed"]))
-    paths = shard_paths(Path(config["data"]), config.get("scenarios"))
-    train_paths, val_paths = split(paths, float(config.get("validation_share", 0.1)))
+    train_paths, val_paths = split_roots(
+        config["data"], float(config.get("validation_share", 0.1)), config.get("scenarios")
+    )
     train_set, val_set = FrameDataset(train_paths), FrameDataset(val_paths)
     model = EgoMLP(int(config.get("hidden", 128)))
     optimizer = torch.optim.AdamW(model.parameters(), lr=float(config.get("lr", 1e-3)), weight_decay=1e-4)

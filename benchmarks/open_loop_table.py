@@ -1,0 +1,64 @@
+"""The README's open-loop table: every shipped teacher / ego-mlp weights file on the validation split of
+data/v2 (the expert's own episodes, seeds 36-39 of each scenario), the paper's nuScenes-style metrics.
+
+Usage: python benchmarks/open_loop_table.py [--data data/v2]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import torch
+
+from agents.distilldrive.agent import WEIGHTS, load_weights
+from agents.distilldrive.data import FrameDataset, split_roots
+from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
+from agents.distilldrive.train import open_loop_metrics, select_modes
+
+TEACHERS = (
+    "teacher",
+    "teacher-dagger3",
+    "teacher-dagger2",
+    "teacher-dagger1",
+    "teacher-bc",
+    "teacher-no-rl",
+    "teacher-focal",
+    "teacher-no-recovery",
+)
+
+
+def chosen_plan(name: str, batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, dict]:
+    state, metadata = load_weights(WEIGHTS / f"{name}.safetensors")
+    if metadata["kind"] == "ego-mlp":
+        model = EgoMLP(int(metadata.get("hidden", 128)))
+        model.load_state_dict(state)
+        return model.eval()(batch["status"] / STATUS_SCALE, batch["command"]), metadata
+    model = Teacher(TeacherConfig(**metadata["model"]), state["planner.anchors"])
+    model.load_state_dict(state)
+    out = model.eval()(batch)
+    chosen = select_modes(out["logits"], batch["command"])
+    return out["trajectories"][torch.arange(len(chosen)), chosen], metadata
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", default="data/v2")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    _, val = split_roots(args.data, 0.1)
+    batch = FrameDataset(val).tensors
+    print(f"{args.data} validation split: {len(batch['command'])} frames, {len(val)} episodes")
+    print("| weights | train frames | train time (s) | L2 1 s (m) | L2 2 s (m) | L2 3 s (m) | collision |")
+    print("|---|---|---|---|---|---|---|")
+    for name in (*TEACHERS, "ego-mlp"):
+        with torch.no_grad():
+            plan, metadata = chosen_plan(name, batch)
+        m = open_loop_metrics(plan, batch)
+        print(
+            f"| `{name}` | {metadata['train_frames']} | {metadata['train_time_s']:.0f} | {m['l2_1s']:.2f} "
+            f"| {m['l2_2s']:.2f} | {m['l2_3s']:.2f} | {100 * m['collision_rate']:.1f}% |"
+        )
+
+
+if __name__ == "__main__":
+    main()
