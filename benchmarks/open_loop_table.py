@@ -17,6 +17,7 @@ from agents.distilldrive.train import open_loop_metrics, select_modes
 
 TEACHERS = (
     "teacher",
+    "teacher-dagger4",
     "teacher-dagger3",
     "teacher-dagger2",
     "teacher-dagger1",

@@ -16,7 +16,11 @@
 #   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger3.safetensors simbench collect -s highway -s merge \
 #         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
 #         --episodes 40 --seed 160 --driver teacher --workers 2 --out data/v2-dagger4
-data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4]   # each folder split on its own
+# Fifth DAgger round, driven by the round-4 teacher (configs/teacher-dagger4.yaml):
+#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger4.safetensors simbench collect -s highway -s merge \
+#         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
+#         --episodes 40 --seed 200 --driver teacher --workers 2 --out data/v2-dagger5
+data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5]   # each split on its own
 output: agents/weights/teacher.safetensors   # relative to the repository root
 run_dir: runs/teacher
 seed: 0
