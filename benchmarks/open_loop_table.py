@@ -10,9 +10,9 @@ import argparse
 
 import torch
 
-from agents.distilldrive.agent import WEIGHTS, load_weights
+from agents.distilldrive.agent import WEIGHTS, load_model
 from agents.distilldrive.data import FrameDataset, split_roots
-from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
+from agents.distilldrive.model import STATUS_SCALE
 from agents.distilldrive.train import open_loop_metrics, select_modes
 
 TEACHERS = (
@@ -29,14 +29,10 @@ TEACHERS = (
 
 
 def chosen_plan(name: str, batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, dict]:
-    state, metadata = load_weights(WEIGHTS / f"{name}.safetensors")
+    model, metadata = load_model(WEIGHTS / f"{name}.safetensors")
     if metadata["kind"] == "ego-mlp":
-        model = EgoMLP(int(metadata.get("hidden", 128)))
-        model.load_state_dict(state)
-        return model.eval()(batch["status"] / STATUS_SCALE, batch["command"]), metadata
-    model = Teacher(TeacherConfig(**metadata["model"]), state["planner.anchors"])
-    model.load_state_dict(state)
-    out = model.eval()(batch)
+        return model(batch["status"] / STATUS_SCALE, batch["command"]), metadata
+    out = model(batch)
     chosen = select_modes(out["logits"], batch["command"])
     return out["trajectories"][torch.arange(len(chosen)), chosen], metadata
 

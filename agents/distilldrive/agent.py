@@ -19,6 +19,19 @@ def load_weights(path: Path) -> tuple[dict, dict]:
     return load_state(path), load_metadata(path)
 
 
+def load_model(path: Path):
+    """The Teacher or EgoMLP (by the file's metadata ``kind``) in eval mode, and the trainer metadata."""
+    from agents.distilldrive.model import EgoMLP, Teacher, TeacherConfig
+
+    state, metadata = load_weights(path)
+    if metadata.get("kind") == "ego-mlp":
+        model = EgoMLP(int(metadata.get("hidden", 128)))
+    else:
+        model = Teacher(TeacherConfig(**metadata["model"]), state["planner.anchors"])
+    model.load_state_dict(state)
+    return model.eval(), metadata
+
+
 def _batch(structured) -> dict:
     import torch
 
@@ -36,15 +49,9 @@ class TeacherAgent(Agent):
     def __init__(self) -> None:
         import torch
 
-        from agents.distilldrive.model import Teacher, TeacherConfig
-
         torch.set_num_threads(1)
         override = os.environ.get("SIMBENCH_TEACHER_WEIGHTS") if type(self) is TeacherAgent else None
-        path = Path(override or WEIGHTS / self.weights_file)
-        state, metadata = load_weights(path)
-        self.model = Teacher(TeacherConfig(**metadata["model"]), state["planner.anchors"])
-        self.model.load_state_dict(state)
-        self.model.eval()
+        self.model, _ = load_model(Path(override or WEIGHTS / self.weights_file))
 
     def act(self, observation: AgentInput) -> Plan:
         import torch
@@ -98,15 +105,8 @@ class EgoMLPAgent(Agent):
     def __init__(self) -> None:
         import torch
 
-        from agents.distilldrive.model import EgoMLP
-
         torch.set_num_threads(1)
-        state, metadata = load_weights(
-            Path(os.environ.get("SIMBENCH_EGO_MLP_WEIGHTS", WEIGHTS / "ego-mlp.safetensors"))
-        )
-        self.model = EgoMLP(int(metadata.get("hidden", 128)))
-        self.model.load_state_dict(state)
-        self.model.eval()
+        self.model, _ = load_model(Path(os.environ.get("SIMBENCH_EGO_MLP_WEIGHTS", WEIGHTS / "ego-mlp.safetensors")))
 
     def act(self, observation: AgentInput) -> Plan:
         import torch
