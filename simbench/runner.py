@@ -283,14 +283,8 @@ def _at_fault_collision(world: World) -> bool:
     return any(c.at_fault and not c.static_object for c in collisions)
 
 
-@functools.cache
-def code_digest() -> str:
-    """Digest of every simbench, agents and scenarios source file.
-
-    The reference progress depends on the simulator, tracker and expert code, not only on
-    the spec: a code change must not reuse references computed by older code.
-    """
-    root = Path(__file__).resolve().parent.parent
+def source_digest(root: Path) -> str:
+    """Digest of the simbench, agents and scenarios sources (.py, .yaml, .xml) under root."""
     digest = hashlib.sha256(__version__.encode())
     for package in ("simbench", "agents", "scenarios"):
         for path in sorted((root / package).rglob("*")):
@@ -298,6 +292,16 @@ def code_digest() -> str:
                 digest.update(str(path.relative_to(root)).encode())
                 digest.update(path.read_bytes())
     return digest.hexdigest()
+
+
+@functools.cache
+def code_digest() -> str:
+    """This installation's source digest, once per process.
+
+    The reference progress depends on the simulator, tracker and expert code, not only on
+    the spec: a code change must not reuse references computed by older code.
+    """
+    return source_digest(Path(__file__).resolve().parent.parent)
 
 
 def _reference_key(spec: ScenarioSpec, seed: int) -> Path:

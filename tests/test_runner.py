@@ -61,12 +61,26 @@ def test_saved_trace_rescores_identically(tmp_path):
     assert trace.plan_modes is not None and trace.plan_poses.shape[1:] == (8, 3)
 
 
+def test_source_digest_follows_the_sources_only(tmp_path):
+    from simbench.runner import source_digest
+
+    (tmp_path / "simbench").mkdir()
+    (tmp_path / "scenarios").mkdir()
+    source = tmp_path / "simbench" / "tracker.py"
+    source.write_text("GAIN = 1.0\n")
+    (tmp_path / "scenarios" / "merge.yaml").write_text("duration: 10\n")
+    before = source_digest(tmp_path)
+    (tmp_path / "simbench" / "tracker.cpython-311.pyc").write_bytes(b"compiled")
+    assert source_digest(tmp_path) == before  # build artefacts do not count
+    source.write_text("GAIN = 2.0\n")
+    assert source_digest(tmp_path) != before
+
+
 def test_reference_cache_is_keyed_by_code_version(monkeypatch):
     from simbench import runner
     from simbench.scenario import load_scenario
 
     spec = load_scenario(SHORT)
-    assert runner.code_digest() == runner.code_digest()
     monkeypatch.setattr(runner, "code_digest", lambda: "older-code")
     before = runner._reference_key(spec, 3)
     monkeypatch.setattr(runner, "code_digest", lambda: "newer-code")
