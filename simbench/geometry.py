@@ -34,6 +34,9 @@ def _project(corners: np.ndarray, axes: np.ndarray) -> tuple[np.ndarray, np.ndar
     return projections.min(axis=-1), projections.max(axis=-1)
 
 
+CONTACT_TOLERANCE = 1e-6  # metres of overlap below which boxes only touch
+
+
 def _edge_normals(corners: np.ndarray) -> np.ndarray:
     """The two edge normals of each rectangle [..., 4, 2] -> [..., 2, 2]."""
     edges = np.stack([corners[..., 1, :] - corners[..., 0, :], corners[..., 3, :] - corners[..., 0, :]], -2)
@@ -43,18 +46,23 @@ def _edge_normals(corners: np.ndarray) -> np.ndarray:
 def boxes_overlap(corners_a: np.ndarray, corners_b: np.ndarray) -> np.ndarray:
     """Separating-axis test for rectangles [..., 4, 2] (broadcast); True where they overlap.
 
-    Touching boxes (zero-area contact) do not count as overlapping.
+    Touching boxes (zero-area contact) do not count as overlapping, and neither does an overlap
+    thinner than CONTACT_TOLERANCE: otherwise rounding decides whether two touching boxes collide,
+    and a rigid transform of the world could turn a touch into a collision.
     """
     corners_a, corners_b = np.broadcast_arrays(corners_a, corners_b)
     axes = np.concatenate([_edge_normals(corners_a), _edge_normals(corners_b)], axis=-2)
     min_a, max_a = _project(corners_a, axes)
     min_b, max_b = _project(corners_b, axes)
-    separated = (max_a <= min_b) | (max_b <= min_a)
+    tolerance = CONTACT_TOLERANCE * np.linalg.norm(axes, axis=-1)  # the axes are not unit vectors
+    separated = (max_a <= min_b + tolerance) | (max_b <= min_a + tolerance)
     return ~separated.any(axis=-1)
 
 
 def segment_intersects_box(seg_start: np.ndarray, seg_end: np.ndarray, corners: np.ndarray) -> np.ndarray:
-    """Whether segments [..., 2] -> [..., 2] touch rectangles [..., 4, 2] (SAT with a degenerate box)."""
+    """Whether segments [..., 2] -> [..., 2] touch rectangles [..., 4, 2] (SAT with a degenerate box).
+
+    A segment that touches a box up to CONTACT_TOLERANCE counts, whatever the rounding."""
     seg_start, seg_end, corners = np.broadcast_arrays(seg_start[..., None, :], seg_end[..., None, :], corners)
     seg_start, seg_end = seg_start[..., 0, :], seg_end[..., 0, :]
     direction = seg_end - seg_start
@@ -63,7 +71,8 @@ def segment_intersects_box(seg_start: np.ndarray, seg_end: np.ndarray, corners: 
     segment = np.stack([seg_start, seg_end, seg_end, seg_start], axis=-2)
     min_s, max_s = _project(segment, axes)
     min_b, max_b = _project(corners, axes)
-    separated = (max_s < min_b) | (max_b < min_s)
+    tolerance = CONTACT_TOLERANCE * np.linalg.norm(axes, axis=-1)  # a touch within it still counts
+    separated = (max_s < min_b - tolerance) | (max_b < min_s - tolerance)
     return ~separated.any(axis=-1)
 
 

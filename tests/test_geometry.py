@@ -55,6 +55,16 @@ def test_boxes_overlap_cases(a: np.ndarray, b: np.ndarray, expected: bool) -> No
     assert bool(boxes_overlap(b, a)) is expected
 
 
+@pytest.mark.parametrize("rotation", [0.3, 1.0, 2.0, -2.5])
+def test_touching_boxes_stay_touching_after_a_rigid_transform(rotation: float) -> None:
+    # Side by side, edges at y = 1 (found by the property test: rounding made the rotated pair collide).
+    cos, sin = np.cos(rotation), np.sin(rotation)
+    for ego_y, other_y in ((2.0, 0.0), (3.0, 1.0)):
+        centres = np.array([[0.0, ego_y], [0.0, other_y]]) @ np.array([[cos, sin], [-sin, cos]]) + 300.0
+        a, b = (box(x, y, rotation) for x, y in centres)
+        assert not bool(boxes_overlap(a, b)) and not bool(boxes_overlap(b, a))
+
+
 def test_boxes_overlap_rotated_45_degrees() -> None:
     square = box(0, 0, 0.0, 2.0, 2.0)  # [-1, 1]^2
     # A 2x2 square turned 45 deg has its corners sqrt(2) from its centre.
