@@ -18,5 +18,8 @@ for agent in teacher-no-rl teacher-focal teacher-no-recovery; do
   simbench run --agent "$agent" "${scenarios[@]}" --episodes "$ablation_episodes" --seed 1000 --workers 2 \
     --out "$out/ablations/$agent.jsonl" --resume
 done
+# The shipped teacher choosing its mode with the collision-aware rescore: same weights, so all 50 seeds.
+simbench run --agent teacher-rescore "${scenarios[@]}" --episodes 50 --seed 1000 --workers 2 \
+  --out "$out/ablations/teacher-rescore.jsonl" --resume
 echo "total wall time with ablations: $(( $(date +%s) - start )) s"
 simbench leaderboard "$out"/*.jsonl --csv "$out/leaderboard.csv" --markdown "$out/leaderboard.md"

@@ -196,7 +196,7 @@ def test_dagger_executes_the_driver_and_labels_with_the_expert(tmp_path, monkeyp
     assert np.abs(dagger["ego_future"][..., 2][valid]).max() < 1e-3  # constant velocity never turns
 
 
-@pytest.mark.parametrize("agent", ["teacher", "teacher-bc", "ego-mlp"])
+@pytest.mark.parametrize("agent", ["teacher", "teacher-rescore", "teacher-bc", "ego-mlp"])
 def test_shipped_weights_drive_an_episode(agent, tmp_path, monkeypatch):
     from simbench.runner import Job, run_episode
 

@@ -45,26 +45,41 @@ class TeacherAgent(Agent):
     name = "teacher"
     inputs = frozenset({"structured", "status"})
     weights_file = "teacher.safetensors"
+    rescore = False
 
     def __init__(self) -> None:
         import torch
 
         torch.set_num_threads(1)
-        override = os.environ.get("SIMBENCH_TEACHER_WEIGHTS") if type(self) is TeacherAgent else None
+        shipped = self.weights_file == TeacherAgent.weights_file
+        override = os.environ.get("SIMBENCH_TEACHER_WEIGHTS") if shipped else None
         self.model, _ = load_model(Path(override or WEIGHTS / self.weights_file))
 
     def act(self, observation: AgentInput) -> Plan:
         import torch
 
-        from agents.distilldrive.train import select_modes
+        from agents.distilldrive.rescore import select_mode
+        from agents.distilldrive.vocab import command_modes
 
         with torch.no_grad():
             out = self.model(_batch(observation.structured))
-            command = torch.tensor([int(observation.command)])
-            chosen = int(select_modes(out["logits"], command)[0])
-            modes = out["trajectories"][0].numpy().astype(float)
-            scores = out["logits"][0].softmax(-1).numpy().astype(float)
-        return Plan(modes[chosen], modes=modes, mode_scores=scores)
+        modes = out["trajectories"][0].numpy().astype(float)
+        logits = out["logits"][0].numpy().astype(float)
+        candidates = np.arange(len(logits))[command_modes(int(observation.command))]
+        if self.rescore:
+            chosen = select_mode(modes, logits, candidates, observation.structured)
+        else:
+            chosen = int(candidates[np.argmax(logits[candidates])])
+        scores = np.exp(logits - logits.max())
+        return Plan(modes[chosen], modes=modes, mode_scores=scores / scores.sum())
+
+
+class TeacherRescoreAgent(TeacherAgent):
+    """The shipped teacher choosing among its modes with SparseDrive's collision-aware rescore and a
+    drivable-area check (agents/distilldrive/rescore.py)."""
+
+    name = "teacher-rescore"
+    rescore = True
 
 
 class TeacherBCAgent(TeacherAgent):
