@@ -87,7 +87,11 @@ def _worker_main(conn: Connection, deadline: Any, save_traces: str | None, plan_
         if message is None:
             return
         index, job = message
-        conn.send((index, run_episode(job, save_traces, plan_timeout, publish)))
+        record = run_episode(job, save_traces, plan_timeout, publish)
+        try:
+            conn.send((index, record))
+        except OSError:  # the parent is gone (killed): nobody wants the record, so exit quietly
+            return
 
 
 @dataclass

@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -122,6 +123,28 @@ def test_ctrl_c_stops_cleanly_and_resume_finishes(tmp_path):
     assert result.returncode == 0, result.stderr
     assert f"skipping {len(done)} episodes" in result.stderr
     assert sorted(r["seed"] for r in _lines(out)) == list(range(4))
+
+
+def test_workers_of_a_killed_run_exit_quietly(tmp_path):
+    """A run killed from outside (SIGTERM, not Ctrl-C) leaves its workers mid-episode; each must exit
+    when it finds the parent gone instead of printing a BrokenPipeError traceback into the terminal."""
+    out, log = tmp_path / "r.jsonl", tmp_path / "stderr.txt"
+    args = ["--agent", T + "SlowAgent", "--episodes", "4", "--workers", "2", "--out", str(out)]
+    command = [sys.executable, "-m", "simbench.cli", "run", "--scenario", SHORT, *args]
+    with log.open("w") as stderr:
+        process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=stderr)
+    deadline = time.time() + 60
+    while time.time() < deadline and not (out.exists() and out.read_text().count("\n") >= 1):
+        time.sleep(0.2)
+    children = Path(f"/proc/{process.pid}/task/{process.pid}/children").read_text().split()
+    assert children, "the run should have worker processes"
+    process.terminate()
+    process.wait(timeout=30)
+    deadline = time.time() + 60  # the workers finish the episode they are playing (6 s at 0.15 s per plan)
+    while time.time() < deadline and any(Path(f"/proc/{pid}").exists() for pid in children):
+        time.sleep(0.2)
+    assert not any(Path(f"/proc/{pid}").exists() for pid in children), "workers outlived their run"
+    assert "Traceback" not in log.read_text()
 
 
 @pytest.mark.parametrize(
