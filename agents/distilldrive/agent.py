@@ -59,19 +59,21 @@ class TeacherAgent(Agent):
         import torch
 
         from agents.distilldrive.rescore import select_mode
+        from agents.distilldrive.train import select_modes
         from agents.distilldrive.vocab import command_modes
 
         with torch.no_grad():
             out = self.model(_batch(observation.structured))
+        command = int(observation.command)
         modes = out["trajectories"][0].numpy().astype(float)
-        logits = out["logits"][0].numpy().astype(float)
-        candidates = np.arange(len(logits))[command_modes(int(observation.command))]
+        scores = out["logits"][0].softmax(-1).numpy().astype(float)
         if self.rescore:
+            logits = out["logits"][0].numpy().astype(float)
+            candidates = np.arange(len(logits))[command_modes(command)]
             chosen = select_mode(modes, logits, candidates, observation.structured)
         else:
-            chosen = int(candidates[np.argmax(logits[candidates])])
-        scores = np.exp(logits - logits.max())
-        return Plan(modes[chosen], modes=modes, mode_scores=scores / scores.sum())
+            chosen = int(select_modes(out["logits"], torch.tensor([command]))[0])
+        return Plan(modes[chosen], modes=modes, mode_scores=scores)
 
 
 class TeacherRescoreAgent(TeacherAgent):
