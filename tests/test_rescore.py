@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from agents.distilldrive.rescore import densify, first_contact, first_off_road, forecast, select_mode
+from agents.distilldrive.rescore import densify, ego_boxes, first_contact, first_off_road, forecast, select_mode
 from simbench.control import PLAN_DT, PLAN_STEPS
 from simbench.observe.structured import AGENT_FEATURES, LANE_FEATURES, STATUS_DIM, StructuredObservation
 
@@ -82,4 +82,5 @@ def test_forecast_keeps_speed_and_turn_rate():
 
 
 def _dense(plans: list[np.ndarray]) -> np.ndarray:
-    return densify(np.stack(plans))
+    """The ego boxes along the plans at the checks' 0.1 s steps."""
+    return ego_boxes(densify(np.stack(plans)))

@@ -19,7 +19,7 @@ import numpy as np
 from simbench.control import PLAN_DT, PLAN_STEPS
 from simbench.geometry import box_corners, boxes_overlap, wrap_angle
 from simbench.observe.structured import StructuredConfig, StructuredObservation
-from simbench.scoring.collisions import REAR_ANGLE
+from simbench.scoring.collisions import REAR_ANGLE, bearing_from_ego
 
 CHECK_DT = 0.1  # s between collision checks: 0.5 s plan steps would step over crossing traffic
 EGO_LENGTH, EGO_WIDTH = 5.0, 2.0  # every simbench scenario's ego; SparseDrive too fixes the ego size
@@ -57,29 +57,33 @@ def forecast(history: np.ndarray, n_steps: int, dt: float) -> tuple[np.ndarray, 
     return now[:, None, :2] + step.cumsum(axis=1), heading_now[:, None] + rotation[:, 1:]
 
 
-def first_contact(poses: np.ndarray, structured: StructuredObservation, dt: float = CHECK_DT) -> np.ndarray:
-    """Index of the first dense pose [M, T, 3] (spaced dt) at which the ego box overlaps an agent's
+def ego_boxes(poses: np.ndarray) -> np.ndarray:
+    """Corners [M, T, 4, 2] of the ego box at dense plan poses [M, T, 3]."""
+    return box_corners(poses[..., 0], poses[..., 1], poses[..., 2], EGO_LENGTH, EGO_WIDTH)
+
+
+def first_contact(ego: np.ndarray, structured: StructuredObservation, dt: float = CHECK_DT) -> np.ndarray:
+    """Index of the first dense step (spaced dt) at which the ego boxes [M, T, 4, 2] overlap an agent's
     forecast box (T if never) -> [M]."""
-    n_steps = poses.shape[1]
+    n_steps = ego.shape[1]
     history = structured.agents[structured.agent_mask]  # [N, T_hist, 9]
-    ahead = np.abs(np.arctan2(history[:, -1, 1], history[:, -1, 0])) <= REAR_ANGLE
+    ahead = bearing_from_ego(np.zeros(2), 0.0, history[:, -1, :2]) <= REAR_ANGLE  # the ego frame
     history = history[ahead]
     if not len(history):
-        return np.full(len(poses), n_steps)
+        return np.full(len(ego), n_steps)
     xy, heading = forecast(history, n_steps, dt)
     size = BOX_SCALE * history[:, -1, 6:8]
     agents = box_corners(xy[..., 0], xy[..., 1], heading, size[:, None, 0], size[:, None, 1])  # [N, T, 4, 2]
-    ego = box_corners(poses[..., 0], poses[..., 1], poses[..., 2], EGO_LENGTH, EGO_WIDTH)  # [M, T, 4, 2]
     hit = boxes_overlap(ego[:, :, None], agents.transpose(1, 0, 2, 3)[None]).any(axis=2)  # [M, T]
     return np.where(hit.any(axis=1), hit.argmax(axis=1), n_steps)
 
 
-def first_off_road(poses: np.ndarray, structured: StructuredObservation) -> np.ndarray:
-    """Index of the first dense pose [M, T, 3] with an ego box corner farther than half a lane width from
-    every lane centreline of the observation (T if none) -> [M]. Corners beyond KNOWN_RADIUS count as on
-    the road: the observation's lane chunks may not reach them."""
-    m, n_steps, _ = poses.shape
-    corners = box_corners(poses[..., 0], poses[..., 1], poses[..., 2], EGO_LENGTH, EGO_WIDTH).reshape(-1, 2)
+def first_off_road(ego: np.ndarray, structured: StructuredObservation) -> np.ndarray:
+    """Index of the first dense step at which a corner of the ego boxes [M, T, 4, 2] lies farther than half
+    a lane width from every lane centreline of the observation (T if none) -> [M]. Corners beyond
+    KNOWN_RADIUS count as on the road: the observation's lane chunks may not reach them."""
+    m, n_steps = ego.shape[:2]
+    corners = ego.reshape(-1, 2)
     lanes, mask = structured.lanes, structured.lane_mask
     segment = mask[:, :-1] & mask[:, 1:]
     start, end = lanes[:, :-1, :2][segment], lanes[:, 1:, :2][segment]  # [S, 2]
@@ -100,7 +104,7 @@ def select_mode(
 ) -> int:
     """The candidate mode (indices into modes) that stays on the road longest, then clear of the forecasts
     longest (up to CONTACT_HORIZON_S), then has the highest logit."""
-    poses = densify(modes[candidates])
-    contact = np.minimum(first_contact(poses, structured), round(CONTACT_HORIZON_S / CHECK_DT))
-    order = np.lexsort((logits[candidates], contact, first_off_road(poses, structured)))  # last key sorts first
+    ego = ego_boxes(densify(modes[candidates]))
+    contact = np.minimum(first_contact(ego, structured), round(CONTACT_HORIZON_S / CHECK_DT))
+    order = np.lexsort((logits[candidates], contact, first_off_road(ego, structured)))  # last key sorts first
     return int(candidates[order[-1]])
