@@ -174,6 +174,20 @@ def test_collect_train_run_pipeline(tmp_path, monkeypatch):
     log = (tmp_path / "run" / "log.csv").read_text()
     assert "val_l2_3s" in log and "val_collision_rate" in log
 
+    # a later DAgger round fine-tunes this one: it starts from these weights and keeps this vocabulary,
+    # though its data alone would give another one; at a vanishing learning rate it barely moves
+    finetune = {"init": config["output"], "output": str(tmp_path / "finetuned.safetensors"), "lr": 1e-9}
+    (tmp_path / "finetune.yaml").write_text(yaml.safe_dump(config | finetune | {"data": [str(tmp_path / "dagger")]}))
+    load_trainer("teacher")(tmp_path / "finetune.yaml", None)
+    before = load_weights(tmp_path / "teacher.safetensors")[0]
+    after = load_weights(tmp_path / "finetuned.safetensors")[0]
+    assert torch.equal(before["planner.anchors"], after["planner.anchors"])
+    assert all(torch.allclose(before[name], after[name], atol=1e-6) for name in before)
+    assert not all(torch.equal(before[name], after[name]) for name in before)
+    (tmp_path / "wider.yaml").write_text(yaml.safe_dump(config | {"init": config["output"], "model": {"dim": 32}}))
+    with pytest.raises(UserError, match="not a teacher with this config's 'model' section"):
+        load_trainer("teacher")(tmp_path / "wider.yaml", None)
+
     monkeypatch.setenv("SIMBENCH_TEACHER_WEIGHTS", str(tmp_path / "teacher.safetensors"))
     record = run_episode(Job("teacher", "tests/data/merge-short.yaml", 5))
     assert record["failure"] is None and record["steps"] > 0

@@ -24,6 +24,7 @@ from agents.distilldrive.data import FrameDataset, split_roots
 from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss
 from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
 from agents.distilldrive.vocab import build_vocabulary, command_modes
+from simbench.checkpoints import load_metadata, load_state
 from simbench.errors import UserError
 from simbench.geometry import box_corners, boxes_overlap
 
@@ -117,13 +118,16 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
     )
     train_set = FrameDataset(train_paths, recovery_data=bool(config.get("recovery_data", True)))
     val_set = FrameDataset(val_paths)
-    anchors = build_vocabulary(
-        train_set.tensors["expert_plan"].numpy(), train_set.tensors["command"].numpy(), int(config["seed"])
-    )
     print(f"train {len(train_set)} frames ({len(train_paths)} episodes), val {len(val_set)} frames")
 
     # -- model and optimiser ----------------------------------------------------------------------
-    model = Teacher(model_cfg, torch.from_numpy(anchors))
+    if "init" in config:  # fine-tune an earlier round: its weights and its vocabulary
+        model = _warm_start(REPO / config["init"], model_cfg, str(config_path))
+    else:
+        anchors = build_vocabulary(
+            train_set.tensors["expert_plan"].numpy(), train_set.tensors["command"].numpy(), int(config["seed"])
+        )
+        model = Teacher(model_cfg, torch.from_numpy(anchors))
     qnets = StatusQNetworks() if loss_cfg.rl_weight > 0 else None
     params = list(model.parameters()) + (list(qnets.parameters()) if qnets else [])
     optimizer = torch.optim.AdamW(params, lr=float(config.get("lr", 1e-3)), weight_decay=1e-4)
@@ -179,6 +183,18 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
         model, output, metadata | {"epoch": int(config["epochs"]) - 1, "train_time_s": time.perf_counter() - started}
     )
     print(f"wrote {output} after {time.perf_counter() - started:.0f} s; log {log_path}")
+
+
+def _warm_start(path: Path, model_cfg: TeacherConfig, source: str) -> Teacher:
+    """The teacher saved at path, checked to have the config's architecture."""
+    if not path.is_file():
+        raise UserError(f"{source}: field 'init': no weights file {path}")
+    state, metadata = load_state(path), load_metadata(path)
+    if metadata.get("kind") != "teacher" or metadata.get("model") != asdict(model_cfg):
+        raise UserError(f"{source}: field 'init': {path} is not a teacher with this config's 'model' section")
+    model = Teacher(model_cfg, state["planner.anchors"])
+    model.load_state_dict(state)
+    return model
 
 
 @torch.no_grad()
