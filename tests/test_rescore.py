@@ -1,5 +1,7 @@
 """The teacher's collision-aware rescore: forecasts, contact and off-road checks, and the mode it picks."""
 
+from dataclasses import replace
+
 import numpy as np
 
 from agents.distilldrive.rescore import densify, ego_boxes, first_contact, first_off_road, forecast, select_mode
@@ -9,11 +11,11 @@ from simbench.observe.structured import AGENT_FEATURES, LANE_FEATURES, STATUS_DI
 T = np.arange(1, PLAN_STEPS + 1) * PLAN_DT
 
 
-def scene(agents: list[tuple[float, float, float, float, float]]) -> StructuredObservation:
-    """One straight 4 m lane along x from -10 m to 60 m; agents (x, y, heading, speed, turn rate) in the
+def scene(agents: list[tuple[float, float, float, float, float]], lane_end: float = 60.0) -> StructuredObservation:
+    """One straight 4 m lane along x from -10 m to lane_end; agents (x, y, heading, speed, turn rate) in the
     ego frame, with a 2-frame history consistent with their turn rate."""
     lanes = np.zeros((1, 20, LANE_FEATURES), np.float32)
-    lanes[0, :, 0] = np.linspace(-10.0, 60.0, 20)
+    lanes[0, :, 0] = np.linspace(-10.0, lane_end, 20)
     lanes[0, :, 2] = 1.0
     lanes[0, :, 4] = 4.0
     history = np.zeros((max(len(agents), 1), 4, AGENT_FEATURES), np.float32)
@@ -59,6 +61,26 @@ def test_a_plan_leaving_the_lane_is_off_road_and_a_lane_keeping_one_is_not():
     assert off[0] == 40
     assert off[1] < 40  # the box's left corners cross y = 2 m when the centre passes y = 1 m, about 0.5 s
     assert 3 <= off[1] <= 8
+
+
+def test_open_ends_extend_only_lanes_that_leave_the_observation():
+    dead_end = scene([], lane_end=20.0)
+    through = _dense([straight(8.0)])  # front corners 1.7 m past the lane's end (x = 20 m) at about 2.4 s
+    assert 22 <= first_off_road(through, dead_end)[0] <= 26
+    assert first_off_road(through, dead_end, open_ends=True)[0] == 40
+    turning = dead_end.lanes.copy()  # a successor that turns left where the lane ends: not an open end
+    turning[0] = 0.0
+    turning[0, :, 0] = 20.0
+    turning[0, :, 1] = np.linspace(0.0, 30.0, 20)
+    turning[0, :, 3] = 1.0
+    turning[0, :, 4] = 4.0
+    junction = replace(
+        dead_end,
+        lanes=np.concatenate([dead_end.lanes, turning]),
+        lane_mask=np.ones((2, 20), bool),
+        lane_types=np.zeros(2, np.int64),
+    )
+    assert first_off_road(through, junction, open_ends=True)[0] < 40
 
 
 def test_the_rescore_takes_the_clear_on_road_mode_over_a_higher_logit():

@@ -78,10 +78,25 @@ def first_contact(ego: np.ndarray, structured: StructuredObservation, dt: float 
     return np.where(hit.any(axis=1), hit.argmax(axis=1), n_steps)
 
 
-def first_off_road(ego: np.ndarray, structured: StructuredObservation) -> np.ndarray:
+def open_lane_ends(structured: StructuredObservation) -> np.ndarray:
+    """[L, P-1] True at each lane chunk's last segment where no chunk starts within 1 m of its end: the
+    lane leaves the observation there (the map's edge, or the radius cut). Chunks of one lane share end
+    points, and a successor lane starts where its predecessor ends."""
+    lanes, mask = structured.lanes, structured.lane_mask
+    segment = mask[:, :-1] & mask[:, 1:]
+    last = segment & ~np.concatenate([segment[:, 1:], np.zeros((len(segment), 1), bool)], axis=1)
+    starts = lanes[:, 0, :2][mask[:, 0]]
+    if not len(starts):
+        return last
+    gap = np.linalg.norm(lanes[:, 1:, None, :2] - starts[None, None], axis=-1).min(axis=-1)
+    return last & (gap > 1.0)
+
+
+def first_off_road(ego: np.ndarray, structured: StructuredObservation, open_ends: bool = False) -> np.ndarray:
     """Index of the first dense step at which a corner of the ego boxes [M, T, 4, 2] lies farther than half
     a lane width from every lane centreline of the observation (T if none) -> [M]. Corners beyond
-    KNOWN_RADIUS count as on the road: the observation's lane chunks may not reach them."""
+    KNOWN_RADIUS count as on the road: the observation's lane chunks may not reach them. With open_ends,
+    lanes that leave the observation (open_lane_ends) extend straight on past their last point."""
     m, n_steps = ego.shape[:2]
     corners = ego.reshape(-1, 2)
     lanes, mask = structured.lanes, structured.lane_mask
@@ -92,7 +107,8 @@ def first_off_road(ego: np.ndarray, structured: StructuredObservation) -> np.nda
     half_width = 0.5 * lanes[:, :-1, 4][segment]
     delta = end - start
     along = np.einsum("psd,sd->ps", corners[:, None] - start, delta) / np.maximum((delta**2).sum(-1), 1e-9)
-    nearest = start + np.clip(along, 0.0, 1.0)[..., None] * delta  # [P, S, 2]
+    upper = np.where(open_lane_ends(structured)[segment], np.inf, 1.0) if open_ends else 1.0
+    nearest = start + np.clip(along, 0.0, upper)[..., None] * delta  # [P, S, 2]
     inside = (np.linalg.norm(corners[:, None] - nearest, axis=-1) <= half_width).any(axis=1)
     unknown = np.linalg.norm(corners, axis=-1) > KNOWN_RADIUS
     off = ~(inside | unknown).reshape(m, n_steps, 4).all(axis=2)

@@ -1,0 +1,86 @@
+"""The selection variants of the README's rescore table, as one agent configured from the environment.
+
+Run a variant on the validation seeds, e.g. the open-ends, imminent-contact and brake row:
+
+    RESCORE_OPEN_ENDS=1 RESCORE_IMMINENT_S=2 RESCORE_BRAKE=5 RESCORE_LANE_S=1 PYTHONPATH=benchmarks \\
+      simbench run --agent rescore_variants:RescoreVariant -s highway ... --episodes 20 --seed 2000 --workers 2
+
+RESCORE_LANE_S (s, default 4): the lane check's horizon. RESCORE_CONTACT_S (s, default 3): the contact
+check's cap. RESCORE_OPEN_ENDS=1: lanes that leave the observation extend past their end.
+RESCORE_IMMINENT_S (s, default 0 = always rescore): keep the model's choice unless it leaves the lanes
+within the lane horizon or touches a forecast within this time. RESCORE_BRAKE (m/s^2, default 0 = none):
+add a candidate that brakes at this rate along the model's choice. RESCORE_SLOWER=1: candidates may
+not travel farther than the model's choice (the rescore may only slow down). With every default, it
+is `teacher-rescore`.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from agents.distilldrive.agent import TeacherAgent, _batch
+from agents.distilldrive.rescore import CHECK_DT, densify, ego_boxes, first_contact, first_off_road
+from agents.distilldrive.vocab import command_modes
+from simbench.agent import AgentInput
+from simbench.control import PLAN_DT, PLAN_STEPS, Plan
+from simbench.geometry import interpolate_polyline, polyline_arclength
+
+
+def _env(name: str, default: float) -> float:
+    return float(os.environ.get(f"RESCORE_{name}", default))
+
+
+def brake_along(mode: np.ndarray, speed: float, decel: float) -> np.ndarray:
+    """Plan poses [8, 3] on the path of mode [8, 3], braking from speed at decel (m/s^2) to a stop."""
+    path = np.concatenate([np.zeros((1, 2)), mode[:, :2]])
+    length = polyline_arclength(path)[-1]
+    if length < 0.1:
+        return np.zeros((PLAN_STEPS, 3))
+    t = np.arange(1, PLAN_STEPS + 1) * PLAN_DT
+    travelled = np.where(t < speed / decel, speed * t - 0.5 * decel * t**2, 0.5 * speed**2 / decel)
+    xy, heading = interpolate_polyline(path, np.minimum(travelled, length))
+    return np.concatenate([xy, heading[:, None]], axis=1)
+
+
+class RescoreVariant(TeacherAgent):
+    """The shipped teacher with the rescore variant the RESCORE_* variables describe."""
+
+    name = "rescore-variant"
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.lane_steps = round(_env("LANE_S", 4.0) / CHECK_DT)
+        self.contact_steps = round(_env("CONTACT_S", 3.0) / CHECK_DT)
+        self.imminent_steps = round(_env("IMMINENT_S", 0.0) / CHECK_DT)
+        self.brake = _env("BRAKE", 0.0)
+        self.open_ends = _env("OPEN_ENDS", 0) == 1
+        self.slower = _env("SLOWER", 0) == 1
+
+    def act(self, observation: AgentInput) -> Plan:
+        import torch
+
+        with torch.no_grad():
+            out = self.model(_batch(observation.structured))
+        modes = out["trajectories"][0].numpy().astype(float)
+        logits = out["logits"][0].numpy().astype(float)
+        candidates = np.arange(len(logits))[command_modes(int(observation.command))]
+        options, option_logits = modes[candidates], logits[candidates]
+        choice = options[np.argmax(option_logits)]
+        if self.slower:
+            travelled = np.linalg.norm(options[..., :2], axis=-1).max(axis=1)
+            keep = travelled <= travelled[np.argmax(option_logits)] + 0.5
+            options, option_logits = options[keep], option_logits[keep]
+        if self.brake > 0:
+            options = np.concatenate([options, brake_along(choice, float(observation.status[6]), self.brake)[None]])
+            option_logits = np.append(option_logits, -np.inf)
+        ego = ego_boxes(densify(options))
+        lane_check = first_off_road(ego[:, : self.lane_steps], observation.structured, self.open_ends)
+        off_road = np.minimum(lane_check, self.lane_steps)
+        contact = np.minimum(first_contact(ego, observation.structured), self.contact_steps)
+        best = int(np.argmax(option_logits))
+        if not (contact[best] >= self.imminent_steps > 0 and off_road[best] >= self.lane_steps):
+            best = int(np.lexsort((option_logits, contact, off_road))[-1])
+        scores = out["logits"][0].softmax(-1).numpy().astype(float)
+        return Plan(options[best], modes=modes, mode_scores=scores)
