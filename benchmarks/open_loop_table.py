@@ -17,6 +17,9 @@ from agents.distilldrive.train import open_loop_metrics, select_modes
 
 TEACHERS = (
     "teacher",
+    "teacher-dagger7",
+    "teacher-dagger6",
+    "teacher-dagger5",
     "teacher-dagger4",
     "teacher-dagger3",
     "teacher-dagger2",

@@ -1,32 +1,19 @@
-# DistillDrive teacher (privileged, structured input), the shipped `teacher`. Train: simbench train teacher -c configs/teacher.yaml
-# Data: simbench collect -s highway -s merge -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
-#         --episodes 40 --seed 0 --noise 0.3 --workers 2 --out data/v2
-# DAgger data, driven by `teacher-bc` (configs/teacher-bc.yaml) and labelled by the expert:
-#   simbench collect -s highway -s merge -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
-#         --episodes 40 --seed 40 --driver teacher-bc --workers 2 --out data/v2-dagger
-# Second DAgger round, driven by the round-1 teacher (configs/teacher-dagger1.yaml):
-#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger1.safetensors simbench collect -s highway -s merge \
+# DistillDrive teacher (privileged, structured input) after eight DAgger rounds, the shipped `teacher`. Train: simbench train teacher -c configs/teacher.yaml
+# From round 6 on, a round fine-tunes the previous one (its weights and vocabulary) for 3 epochs at a lower
+# learning rate on all the data so far, instead of 10 epochs from scratch: a third of the cost, inside the
+# 20-minute budget as the data grows. The data of rounds 0-7: configs/teacher-dagger7.yaml.
+# DAgger round 8, driven by the round-7 teacher (configs/teacher-dagger7.yaml):
+#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger7.safetensors simbench collect -s highway -s merge \
 #         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
-#         --episodes 40 --seed 80 --driver teacher --workers 2 --out data/v2-dagger2
-# Third DAgger round, driven by the round-2 teacher (configs/teacher-dagger2.yaml):
-#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger2.safetensors simbench collect -s highway -s merge \
-#         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
-#         --episodes 40 --seed 120 --driver teacher --workers 2 --out data/v2-dagger3
-# Fourth DAgger round, driven by the round-3 teacher (configs/teacher-dagger3.yaml):
-#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger3.safetensors simbench collect -s highway -s merge \
-#         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
-#         --episodes 40 --seed 160 --driver teacher --workers 2 --out data/v2-dagger4
-# Fifth DAgger round, driven by the round-4 teacher (configs/teacher-dagger4.yaml):
-#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger4.safetensors simbench collect -s highway -s merge \
-#         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
-#         --episodes 40 --seed 200 --driver teacher --workers 2 --out data/v2-dagger5
-data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5]   # each split on its own
-output: agents/weights/teacher.safetensors   # relative to the repository root
+#         --episodes 40 --seed 320 --driver teacher --workers 2 --out data/v2-dagger8
+data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5, data/v2-dagger6, data/v2-dagger7, data/v2-dagger8]   # each folder split on its own
+init: agents/weights/teacher-dagger7.safetensors   # relative to the repository root
+output: agents/weights/teacher.safetensors
 run_dir: runs/teacher
 seed: 0
-epochs: 10
+epochs: 3
 batch_size: 64
-lr: 0.001
+lr: 0.0003
 threads: 2
 validation_share: 0.1
 model:
