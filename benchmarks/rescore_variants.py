@@ -17,15 +17,19 @@ is `teacher-rescore`.
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from agents.distilldrive.agent import TeacherAgent, _batch
+from agents.distilldrive.agent import TeacherAgent
 from agents.distilldrive.rescore import CHECK_DT, densify, ego_boxes, first_contact, first_off_road
 from agents.distilldrive.vocab import command_modes
 from simbench.agent import AgentInput
-from simbench.control import PLAN_DT, PLAN_STEPS, Plan
+from simbench.control import PLAN_DT, PLAN_STEPS
 from simbench.geometry import interpolate_polyline, polyline_arclength
+
+if TYPE_CHECKING:
+    import torch
 
 
 def _env(name: str, default: float) -> float:
@@ -58,29 +62,22 @@ class RescoreVariant(TeacherAgent):
         self.open_ends = _env("OPEN_ENDS", 0) == 1
         self.slower = _env("SLOWER", 0) == 1
 
-    def act(self, observation: AgentInput) -> Plan:
-        import torch
-
-        with torch.no_grad():
-            out = self.model(_batch(observation.structured))
-        modes = out["trajectories"][0].numpy().astype(float)
-        logits = out["logits"][0].numpy().astype(float)
+    def choose(self, modes: np.ndarray, logits: torch.Tensor, observation: AgentInput) -> np.ndarray:
+        logits = logits.numpy().astype(float)
         candidates = np.arange(len(logits))[command_modes(int(observation.command))]
         options, option_logits = modes[candidates], logits[candidates]
-        choice = options[np.argmax(option_logits)]
+        choice = int(np.argmax(option_logits))  # stays the argmax through the filters below
         if self.slower:
             travelled = np.linalg.norm(options[..., :2], axis=-1).max(axis=1)
-            keep = travelled <= travelled[np.argmax(option_logits)] + 0.5
-            options, option_logits = options[keep], option_logits[keep]
+            keep = travelled <= travelled[choice] + 0.5
+            options, option_logits, choice = options[keep], option_logits[keep], int(np.argmax(option_logits[keep]))
         if self.brake > 0:
-            options = np.concatenate([options, brake_along(choice, float(observation.status[6]), self.brake)[None]])
-            option_logits = np.append(option_logits, -np.inf)
+            brake = brake_along(options[choice], float(observation.status[6]), self.brake)
+            options, option_logits = np.concatenate([options, brake[None]]), np.append(option_logits, -np.inf)
         ego = ego_boxes(densify(options))
         lane_check = first_off_road(ego[:, : self.lane_steps], observation.structured, self.open_ends)
         off_road = np.minimum(lane_check, self.lane_steps)
         contact = np.minimum(first_contact(ego, observation.structured), self.contact_steps)
-        best = int(np.argmax(option_logits))
-        if not (contact[best] >= self.imminent_steps > 0 and off_road[best] >= self.lane_steps):
-            best = int(np.lexsort((option_logits, contact, off_road))[-1])
-        scores = out["logits"][0].softmax(-1).numpy().astype(float)
-        return Plan(options[best], modes=modes, mode_scores=scores)
+        if contact[choice] >= self.imminent_steps > 0 and off_road[choice] >= self.lane_steps:
+            return options[choice]
+        return options[np.lexsort((option_logits, contact, off_road))[-1]]

@@ -4,12 +4,16 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from simbench.agent import Agent, AgentInput
 from simbench.checkpoints import load_metadata, load_state
 from simbench.control import Plan
+
+if TYPE_CHECKING:
+    import torch
 
 WEIGHTS = Path(__file__).resolve().parents[1] / "weights"
 
@@ -58,22 +62,26 @@ class TeacherAgent(Agent):
     def act(self, observation: AgentInput) -> Plan:
         import torch
 
+        with torch.no_grad():
+            out = self.model(_batch(observation.structured))
+        modes = out["trajectories"][0].numpy().astype(float)
+        scores = out["logits"][0].softmax(-1).numpy().astype(float)
+        return Plan(self.choose(modes, out["logits"][0], observation), modes=modes, mode_scores=scores)
+
+    def choose(self, modes: np.ndarray, logits: torch.Tensor, observation: AgentInput) -> np.ndarray:
+        """The plan's poses [8, 3] from the 18 modes [18, 8, 3] and their logits (a torch tensor [18]): the
+        best mode of the command, or the rescore's pick. The one place a selection rule plugs in."""
+        import torch
+
         from agents.distilldrive.rescore import select_mode
         from agents.distilldrive.train import select_modes
         from agents.distilldrive.vocab import command_modes
 
-        with torch.no_grad():
-            out = self.model(_batch(observation.structured))
         command = int(observation.command)
-        modes = out["trajectories"][0].numpy().astype(float)
-        scores = out["logits"][0].softmax(-1).numpy().astype(float)
         if self.rescore:
-            logits = out["logits"][0].numpy().astype(float)
             candidates = np.arange(len(logits))[command_modes(command)]
-            chosen = select_mode(modes, logits, candidates, observation.structured)
-        else:
-            chosen = int(select_modes(out["logits"], torch.tensor([command]))[0])
-        return Plan(modes[chosen], modes=modes, mode_scores=scores)
+            return modes[select_mode(modes, logits.numpy().astype(float), candidates, observation.structured)]
+        return modes[int(select_modes(logits[None], torch.tensor([command]))[0])]
 
 
 class TeacherRescoreAgent(TeacherAgent):

@@ -20,11 +20,11 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from safetensors.torch import save_file
 from torch.utils.data import DataLoader
 
+from agents.distilldrive.agent import load_weights
 from agents.distilldrive.data import FrameDataset, split_roots
 from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss
 from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
 from agents.distilldrive.vocab import build_vocabulary, command_modes
-from simbench.checkpoints import load_metadata, load_state
 from simbench.errors import UserError
 from simbench.geometry import box_corners, boxes_overlap
 
@@ -187,9 +187,10 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
 
 def _warm_start(path: Path, model_cfg: TeacherConfig, source: str) -> Teacher:
     """The teacher saved at path, checked to have the config's architecture."""
-    if not path.is_file():
-        raise UserError(f"{source}: field 'init': no weights file {path}")
-    state, metadata = load_state(path), load_metadata(path)
+    try:
+        state, metadata = load_weights(path)
+    except UserError as error:  # missing, corrupt or not safetensors: say which config field named it
+        raise UserError(f"{source}: field 'init': {error}") from None
     if metadata.get("kind") != "teacher" or metadata.get("model") != asdict(model_cfg):
         raise UserError(f"{source}: field 'init': {path} is not a teacher with this config's 'model' section")
     model = Teacher(model_cfg, state["planner.anchors"])
