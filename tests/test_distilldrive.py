@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ import torch
 import yaml
 
 from agents.distilldrive.agent import load_weights
+from agents.distilldrive.data import oversample
 from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss, soft_labels, target_modes
 from agents.distilldrive.model import Teacher, TeacherConfig
 from agents.distilldrive.vocab import build_vocabulary
@@ -83,6 +85,17 @@ def test_vocabulary_groups_by_command_and_is_deterministic():
     assert anchors.shape == (18, 8, 3)
     np.testing.assert_array_equal(anchors, build_vocabulary(plans, commands, seed=3))
     assert anchors[:6, :, 1].mean() > 5 > anchors[6:, :, 1].mean()
+
+
+def test_oversample_repeats_the_named_scenarios_shards():
+    paths = [Path("d/intersection/seed0.npz"), Path("d/highway/seed0.npz"), Path("d/intersection/seed1.npz")]
+    repeated = oversample(paths, {"intersection": 3}, "c.yaml")
+    assert repeated.count(paths[0]) == repeated.count(paths[2]) == 3 and repeated.count(paths[1]) == 1
+    assert oversample(paths, {}, "c.yaml") == paths
+    with pytest.raises(UserError, match="no training shards of 'roundabout'"):
+        oversample(paths, {"roundabout": 2}, "c.yaml")
+    with pytest.raises(UserError, match="whole number"):
+        oversample(paths, {"highway": 0.5}, "c.yaml")
 
 
 def test_soft_labels_follow_the_paper():

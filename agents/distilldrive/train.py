@@ -21,7 +21,7 @@ from safetensors.torch import save_file
 from torch.utils.data import DataLoader
 
 from agents.distilldrive.agent import load_weights
-from agents.distilldrive.data import FrameDataset, split_roots
+from agents.distilldrive.data import FrameDataset, oversample, split_roots
 from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss
 from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
 from agents.distilldrive.vocab import build_vocabulary, command_modes
@@ -116,6 +116,7 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
     train_paths, val_paths = split_roots(
         config["data"], float(config.get("validation_share", 0.1)), config.get("scenarios")
     )
+    train_paths = oversample(train_paths, config.get("oversample", {}), str(config_path))
     train_set = FrameDataset(train_paths, recovery_data=bool(config.get("recovery_data", True)))
     val_set = FrameDataset(val_paths)
     print(f"train {len(train_set)} frames ({len(train_paths)} episodes), val {len(val_set)} frames")
