@@ -17,6 +17,8 @@ from agents.distilldrive.train import open_loop_metrics, select_modes
 
 TEACHERS = (
     "teacher",
+    "teacher-dagger9",
+    "teacher-dagger8",
     "teacher-dagger7",
     "teacher-dagger6",
     "teacher-dagger5",

@@ -1,13 +1,13 @@
-# DistillDrive teacher (privileged, structured input) after eight DAgger rounds, the shipped `teacher`. Train: simbench train teacher -c configs/teacher.yaml
-# From round 6 on, a round fine-tunes the previous one (its weights and vocabulary) for 3 epochs at a lower
-# learning rate on all the data so far, instead of 10 epochs from scratch: a third of the cost, inside the
-# 20-minute budget as the data grows. The data of rounds 0-7: configs/teacher-dagger7.yaml.
-# DAgger round 8, driven by the round-7 teacher (configs/teacher-dagger7.yaml):
-#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger7.safetensors simbench collect -s highway -s merge \
+# DistillDrive teacher (privileged, structured input) after ten DAgger rounds, the shipped `teacher`. Train: simbench train teacher -c configs/teacher.yaml
+# Fine-tunes round 9 (its weights and vocabulary) for 3 epochs at a lower learning rate on all the data so
+# far, with the crossings' shards repeated as in round 9. The data of rounds 0-9: configs/teacher-dagger9.yaml.
+# DAgger round 10, driven by the round-9 teacher (configs/teacher-dagger9.yaml):
+#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger9.safetensors simbench collect -s highway -s merge \
 #         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
-#         --episodes 40 --seed 320 --driver teacher --workers 2 --out data/v2-dagger8
-data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5, data/v2-dagger6, data/v2-dagger7, data/v2-dagger8]   # each folder split on its own
-init: agents/weights/teacher-dagger7.safetensors   # relative to the repository root
+#         --episodes 40 --seed 400 --driver teacher --workers 2 --out data/v2-dagger10
+data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5, data/v2-dagger6, data/v2-dagger7, data/v2-dagger8, data/v2-dagger9, data/v2-dagger10]   # each folder split on its own
+oversample: {intersection: 3, sumo-intersection: 2}   # training shards of these scenarios repeated
+init: agents/weights/teacher-dagger9.safetensors   # relative to the repository root
 output: agents/weights/teacher.safetensors
 run_dir: runs/teacher
 seed: 0

@@ -91,6 +91,8 @@ def split(paths: list[Path], validation_share: float) -> tuple[list[Path], list[
 def oversample(paths: list[Path], repeats: dict[str, int], source: str) -> list[Path]:
     """The shards with each scenario's repeated ``repeats[scenario]`` times (others once). A crossing's rare
     decisions (slow down for the car from the side) would otherwise be drowned by the motorway's easy frames."""
+    if not isinstance(repeats, dict):
+        raise UserError(f"{source}: field 'oversample': expected a mapping like {{intersection: 3}}, got {repeats!r}")
     present = {p.parent.name for p in paths}
     for scenario, times in repeats.items():
         if scenario not in present:
