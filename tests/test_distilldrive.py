@@ -96,6 +96,8 @@ def test_oversample_repeats_the_named_scenarios_shards():
         oversample(paths, {"roundabout": 2}, "c.yaml")
     with pytest.raises(UserError, match="whole number"):
         oversample(paths, {"highway": 0.5}, "c.yaml")
+    with pytest.raises(UserError, match="whole number"):
+        oversample(paths, {"highway": True}, "c.yaml")
     with pytest.raises(UserError, match="expected a mapping"):
         oversample(paths, ["intersection"], "c.yaml")
 

@@ -89,14 +89,15 @@ def split(paths: list[Path], validation_share: float) -> tuple[list[Path], list[
 
 
 def oversample(paths: list[Path], repeats: dict[str, int], source: str) -> list[Path]:
-    """The shards with each scenario's repeated ``repeats[scenario]`` times (others once). A crossing's rare
-    decisions (slow down for the car from the side) would otherwise be drowned by the motorway's easy frames."""
+    """The shards, those of each named scenario repeated ``repeats[scenario]`` times (the others once). A
+    crossing's rare decisions (slow down for the car from the side) would otherwise be drowned by the
+    motorway's many easy frames."""
     if not isinstance(repeats, dict):
         raise UserError(f"{source}: field 'oversample': expected a mapping like {{intersection: 3}}, got {repeats!r}")
     present = {p.parent.name for p in paths}
     for scenario, times in repeats.items():
         if scenario not in present:
             raise UserError(f"{source}: field 'oversample': no training shards of '{scenario}'; have {sorted(present)}")
-        if not isinstance(times, int) or times < 1:
+        if isinstance(times, bool) or not isinstance(times, int) or times < 1:
             raise UserError(f"{source}: field 'oversample': '{scenario}' must repeat a whole number >= 1 of times")
     return [p for p in paths for _ in range(repeats.get(p.parent.name, 1))]
