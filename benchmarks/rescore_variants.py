@@ -75,8 +75,7 @@ class RescoreVariant(TeacherAgent):
             brake = brake_along(options[choice], float(observation.status[6]), self.brake)
             options, option_logits = np.concatenate([options, brake[None]]), np.append(option_logits, -np.inf)
         ego = ego_boxes(densify(options))
-        lane_check = first_off_road(ego[:, : self.lane_steps], observation.structured, self.open_ends)
-        off_road = np.minimum(lane_check, self.lane_steps)
+        off_road = first_off_road(ego[:, : self.lane_steps], observation.structured, self.open_ends)
         contact = np.minimum(first_contact(ego, observation.structured), self.contact_steps)
         if contact[choice] >= self.imminent_steps > 0 and off_road[choice] >= self.lane_steps:
             return options[choice]
