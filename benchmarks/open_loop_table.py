@@ -50,15 +50,16 @@ def main() -> None:
     _, val = split_roots(args.data, 0.1)
     batch = FrameDataset(val).tensors
     print(f"{args.data} validation split: {len(batch['command'])} frames, {len(val)} episodes")
-    print("| weights | train frames | train time (s) | L2 1 s (m) | L2 2 s (m) | L2 3 s (m) | collision |")
-    print("|---|---|---|---|---|---|---|")
+    print("| weights | train frames | train time (s) | L2 1 s (m) | L2 2 s (m) | L2 3 s (m) | collision | brake recall |")
+    print("|---|---|---|---|---|---|---|---|")
     for name in (*TEACHERS, "ego-mlp"):
         with torch.no_grad():
             plan, metadata = chosen_plan(name, batch)
         m = open_loop_metrics(plan, batch)
         print(
             f"| `{name}` | {metadata['train_frames']} | {metadata['train_time_s']:.0f} | {m['l2_1s']:.2f} "
-            f"| {m['l2_2s']:.2f} | {m['l2_3s']:.2f} | {100 * m['collision_rate']:.1f}% |"
+            f"| {m['l2_2s']:.2f} | {m['l2_3s']:.2f} | {100 * m['collision_rate']:.1f}% "
+            f"| {100 * m['brake_recall']:.0f}% |"
         )
 
 

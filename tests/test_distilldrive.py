@@ -12,7 +12,14 @@ import yaml
 
 from agents.distilldrive.agent import load_weights
 from agents.distilldrive.data import oversample
-from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss, soft_labels, target_modes
+from agents.distilldrive.losses import (
+    LossConfig,
+    StatusQNetworks,
+    imitation_loss,
+    plan_brakes,
+    soft_labels,
+    target_modes,
+)
 from agents.distilldrive.model import Teacher, TeacherConfig
 from agents.distilldrive.vocab import build_vocabulary
 from simbench.errors import UserError
@@ -140,6 +147,36 @@ def test_every_loss_term_finite_and_decreasing_on_a_fixed_batch(classification):
         optimizer.step()
     for key in ("il_traj", "il_status", "il_cls", "rl_q", "rl_target"):
         assert history[-1][key] < history[0][key], key
+
+
+def test_plan_brakes_against_the_constant_speed_distance():
+    t = torch.arange(1, 9, dtype=torch.float32) * 0.5
+    plans = torch.stack([torch.stack([end / 4 * t, torch.zeros(8), torch.zeros(8)], -1) for end in (40.0, 30.0, 0.0)])
+    assert plan_brakes(plans, torch.tensor([10.0, 10.0, 0.0])).tolist() == [False, True, False]
+
+
+@pytest.mark.parametrize("classification", ["kl", "focal"])
+def test_braking_frame_weight_scales_only_the_braking_frames(classification):
+    torch.manual_seed(0)
+    model = make_teacher().eval()
+    batch = synthetic_batch(8)
+    batch["expert_plan"][:2, :, 0] *= 0.5  # the first two frames brake to half the constant-speed distance
+    with torch.no_grad():
+        out = model(batch)
+    anchors = model.planner.anchors
+
+    def terms(weight: float, rows: slice = slice(None)) -> dict[str, float]:
+        frames = {key: value[rows] for key, value in batch.items()}
+        outputs = {key: value[rows] for key, value in out.items()}
+        cfg = LossConfig(classification=classification, braking_frame_weight=weight)
+        return imitation_loss(outputs, frames, anchors, cfg)[2]
+
+    plain, weighted = terms(1.0), terms(4.0)
+    braking, cruising = terms(1.0, slice(0, 2)), terms(1.0, slice(2, 8))
+    for key in ("il_traj", "il_cls"):  # a mean with weight 4 on 2 frames and 1 on 6
+        assert plain[key] == pytest.approx((2 * braking[key] + 6 * cruising[key]) / 8, rel=1e-5)
+        assert weighted[key] == pytest.approx((8 * braking[key] + 6 * cruising[key]) / 14, rel=1e-5)
+    assert weighted["il_status"] == pytest.approx(plain["il_status"])
 
 
 def test_weights_load_without_pickle_and_bad_files_are_user_errors(tmp_path):

@@ -10,7 +10,10 @@ from torch.nn import functional as F
 
 from agents.distilldrive.model import STATUS_SCALE
 from agents.distilldrive.vocab import MODES_PER_COMMAND
+from simbench.control import PLAN_DT, PLAN_STEPS
 from simbench.observe.structured import STATUS_DIM
+
+BRAKING_SHARE = 0.8  # a plan brakes when it covers under this share of the distance at constant speed
 
 
 @dataclass(frozen=True)
@@ -22,6 +25,15 @@ class LossConfig:
     rl_weight: float = 1.0  # 0 switches RL status optimisation off
     gamma: float = 0.95
     speed_range: tuple[float, float] = (0.0, 30.0)
+    braking_frame_weight: float = 1.0  # trajectory and mode loss weight of frames where the expert brakes
+
+
+def plan_brakes(plan: torch.Tensor, speed: torch.Tensor) -> torch.Tensor:
+    """[B] whether each plan's last pose lies short of BRAKING_SHARE of the constant-speed distance.
+
+    Braking for crossing traffic is a small share of the frames (a quarter at the intersection, under 2%
+    on highway and merge), and it is what the teacher fits worst; this picks those frames out."""
+    return plan[:, -1, :2].norm(dim=-1) < BRAKING_SHARE * speed * PLAN_STEPS * PLAN_DT
 
 
 def target_modes(anchors: torch.Tensor, plan: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
@@ -41,26 +53,32 @@ def soft_labels(modes: torch.Tensor, n_modes: int) -> torch.Tensor:
 
 
 def focal_loss(logits: torch.Tensor, target: torch.Tensor, gamma: float = 2.0) -> torch.Tensor:
+    """[B] focal loss of each frame's hard label."""
     log_p = F.log_softmax(logits, -1).gather(1, target[:, None])[:, 0]
-    return (-((1 - log_p.exp()) ** gamma) * log_p).mean()
+    return -((1 - log_p.exp()) ** gamma) * log_p
 
 
 def imitation_loss(
     out: dict, batch: dict, anchors: torch.Tensor, cfg: LossConfig
 ) -> tuple[torch.Tensor, torch.Tensor, dict[str, float]]:
-    """IL = 2 L1(best mode's trajectory) + 3 L1(status) + 0.5 KL(soft labels || softmax); also the best modes."""
+    """IL = 2 L1(best mode's trajectory) + 3 L1(status) + 0.5 KL(soft labels || softmax); also the best modes.
+
+    The trajectory and mode terms are means over frames weighted by `braking_frame_weight` where the
+    expert brakes (1 = the paper's plain mean)."""
     plan = batch["expert_plan"]
     modes = target_modes(anchors, plan, batch["command"])
     best = modes[:, 0]
+    weight = 1.0 + (cfg.braking_frame_weight - 1.0) * plan_brakes(plan, batch["status"][:, 6]).float()
+    weight = weight / weight.sum()
     chosen = out["trajectories"][torch.arange(len(best)), best]
-    trajectory = F.l1_loss(chosen, plan)
+    trajectory = ((chosen - plan).abs().mean((1, 2)) * weight).sum()
     status = F.l1_loss(out["status"], batch["status"] / STATUS_SCALE)
     if cfg.classification == "kl":
-        classification = F.kl_div(
-            F.log_softmax(out["logits"], -1), soft_labels(modes, out["logits"].shape[1]), reduction="batchmean"
-        )
+        labels = soft_labels(modes, out["logits"].shape[1])
+        per_frame = F.kl_div(F.log_softmax(out["logits"], -1), labels, reduction="none").sum(-1)
     else:
-        classification = focal_loss(out["logits"], best)
+        per_frame = focal_loss(out["logits"], best)
+    classification = (per_frame * weight).sum()
     total = cfg.trajectory_weight * trajectory + cfg.status_weight * status + cfg.classification_weight * classification
     return total, best, {"il_traj": trajectory.item(), "il_status": status.item(), "il_cls": classification.item()}
 

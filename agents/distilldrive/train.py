@@ -22,7 +22,7 @@ from torch.utils.data import DataLoader
 
 from agents.distilldrive.agent import load_weights
 from agents.distilldrive.data import FrameDataset, oversample, split_roots
-from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss
+from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss, plan_brakes
 from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
 from agents.distilldrive.vocab import build_vocabulary, command_modes
 from simbench.errors import UserError
@@ -69,9 +69,13 @@ def select_modes(logits: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
 
 def open_loop_metrics(plan: torch.Tensor, batch: dict[str, torch.Tensor]) -> dict[str, float]:
     """L2 (m) at 1 / 2 / 3 s of the chosen plan against the expert's, and its collision rate against the
-    agents' recorded future boxes (the paper's nuScenes metrics)."""
+    agents' recorded future boxes (the paper's nuScenes metrics); also the share of the expert's braking
+    frames in which the plan brakes too (`brake_recall`, NaN without any)."""
     error = (plan[..., :2] - batch["expert_plan"][..., :2]).norm(dim=-1)
     metrics = {f"l2_{t}s": error[:, 2 * t - 1].mean().item() for t in (1, 2, 3)}
+    speed = batch["status"][:, 6]
+    expert_brakes = plan_brakes(batch["expert_plan"], speed)
+    metrics["brake_recall"] = plan_brakes(plan, speed)[expert_brakes].float().mean().item()
     p = plan.numpy()
     future, valid = batch["agent_future"].numpy(), batch["agent_future_valid"].numpy()
     ego = box_corners(p[..., 0], p[..., 1], p[..., 2], 5.0, 2.0)  # [B, 8, 4, 2]
@@ -203,16 +207,17 @@ def _warm_start(path: Path, model_cfg: TeacherConfig, source: str) -> Teacher:
 def evaluate_teacher(model: Teacher, dataset: FrameDataset, loss_cfg: LossConfig) -> dict[str, float]:
     model.eval()
     totals: dict[str, float] = {}
+    plans = []
     for batch in _loader(dataset, 256, False, torch.Generator()):
         out = model(batch)
         _, _, terms = imitation_loss(out, batch, model.planner.anchors, loss_cfg)
         chosen = select_modes(out["logits"], batch["command"])
-        plan = out["trajectories"][torch.arange(len(chosen)), chosen]
-        terms |= open_loop_metrics(plan, batch)
+        plans.append(out["trajectories"][torch.arange(len(chosen)), chosen])
         terms["status_l1_speed"] = (out["status"][:, 6] * STATUS_SCALE[6] - batch["status"][:, 6]).abs().mean().item()
         for key, value in terms.items():
             totals[key] = totals.get(key, 0.0) + value * len(batch["command"])
-    return {key: value / len(dataset) for key, value in totals.items()}
+    means = {key: value / len(dataset) for key, value in totals.items()}
+    return means | open_loop_metrics(torch.cat(plans), dataset.tensors)
 
 
 def train_ego_mlp(config_path: Path, out: Path | None = None) -> None:
