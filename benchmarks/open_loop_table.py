@@ -51,8 +51,10 @@ def main() -> None:
     _, val = split_roots(args.data, 0.1)
     batch = FrameDataset(val).tensors
     print(f"{args.data} validation split: {len(batch['command'])} frames, {len(val)} episodes")
-    print("| weights | train frames | train time (s) | L2 1 s (m) | L2 2 s (m) | L2 3 s (m) | collision | brake recall |")
-    print("|---|---|---|---|---|---|---|---|")
+    columns = ["weights", "train frames", "train time (s)", "L2 1 s (m)", "L2 2 s (m)", "L2 3 s (m)", "collision"]
+    columns.append("brake recall")
+    print("| " + " | ".join(columns) + " |")
+    print("|" + "---|" * len(columns))
     for name in (*TEACHERS, "ego-mlp"):
         with torch.no_grad():
             plan, metadata = chosen_plan(name, batch)
