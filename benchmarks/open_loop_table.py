@@ -33,6 +33,17 @@ TEACHERS = (
     "teacher-no-recovery",
 )
 
+COLUMNS = (
+    "weights",
+    "train frames",
+    "train time (s)",
+    "L2 1 s (m)",
+    "L2 2 s (m)",
+    "L2 3 s (m)",
+    "collision",
+    "brake recall",
+)
+
 
 def chosen_plan(name: str, batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, dict]:
     model, metadata = load_model(WEIGHTS / f"{name}.safetensors")
@@ -51,10 +62,8 @@ def main() -> None:
     _, val = split_roots(args.data, 0.1)
     batch = FrameDataset(val).tensors
     print(f"{args.data} validation split: {len(batch['command'])} frames, {len(val)} episodes")
-    columns = ["weights", "train frames", "train time (s)", "L2 1 s (m)", "L2 2 s (m)", "L2 3 s (m)", "collision"]
-    columns.append("brake recall")
-    print("| " + " | ".join(columns) + " |")
-    print("|" + "---|" * len(columns))
+    print("| " + " | ".join(COLUMNS) + " |")
+    print("|" + "---|" * len(COLUMNS))
     for name in (*TEACHERS, "ego-mlp"):
         with torch.no_grad():
             plan, metadata = chosen_plan(name, batch)
