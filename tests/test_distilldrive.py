@@ -179,6 +179,24 @@ def test_braking_frame_weight_scales_only_the_braking_frames(classification):
     assert weighted["il_status"] == pytest.approx(plain["il_status"])
 
 
+@pytest.mark.parametrize(
+    ("loss", "message"),
+    [
+        ({"braking_frame_weight": "four"}, "braking_frame_weight: expected a number >= 0"),
+        ({"braking_frame_weight": 0}, "braking_frame_weight: must be > 0"),
+        ({"rl_weight": -1.0}, "rl_weight: expected a number >= 0"),
+        ({"classification": "ce"}, "classification: expected 'kl' or 'focal'"),
+    ],
+)
+def test_bad_loss_values_are_user_errors_naming_the_field(tmp_path, loss, message):
+    from agents.distilldrive.train import train_teacher
+
+    config = {"data": [], "output": str(tmp_path / "t.safetensors"), "epochs": 1, "batch_size": 8, "seed": 0}
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(config | {"loss": loss}))
+    with pytest.raises(UserError, match=f"section 'loss': {message}"):
+        train_teacher(tmp_path / "bad.yaml", tmp_path / "run")
+
+
 def test_weights_load_without_pickle_and_bad_files_are_user_errors(tmp_path):
     from agents.distilldrive.train import save_weights
 

@@ -27,6 +27,17 @@ class LossConfig:
     speed_range: tuple[float, float] = (0.0, 30.0)
     braking_frame_weight: float = 1.0  # trajectory and mode loss weight of frames where the expert brakes
 
+    def __post_init__(self) -> None:
+        if self.classification not in ("kl", "focal"):
+            raise ValueError(f"classification: expected 'kl' or 'focal', got {self.classification!r}")
+        weights = ("trajectory_weight", "status_weight", "classification_weight", "rl_weight", "braking_frame_weight")
+        for name in (*weights, "gamma"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
+                raise ValueError(f"{name}: expected a number >= 0, got {value!r}")
+        if self.braking_frame_weight == 0:
+            raise ValueError("braking_frame_weight: must be > 0 (1 weighs every frame the same)")
+
 
 def plan_brakes(plan: torch.Tensor, speed: torch.Tensor) -> torch.Tensor:
     """[B] whether each plan's last pose lies short of BRAKING_SHARE of the constant-speed distance.

@@ -47,7 +47,10 @@ def _dataclass_from(cls, values: dict[str, Any], source: str, section: str):
     unknown = sorted(set(values) - known)
     if unknown:
         raise UserError(f"{source}: section '{section}': unknown key(s) {', '.join(unknown)}; valid: {sorted(known)}")
-    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+    try:
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+    except ValueError as error:
+        raise UserError(f"{source}: section '{section}': {error}") from None
 
 
 def seed_everything(seed: int) -> torch.Generator:
