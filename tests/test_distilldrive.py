@@ -182,9 +182,10 @@ def test_braking_frame_weight_scales_only_the_braking_frames(classification):
 @pytest.mark.parametrize(
     ("loss", "message"),
     [
-        ({"braking_frame_weight": "four"}, "braking_frame_weight: expected a number >= 0"),
+        ({"braking_frame_weight": "four"}, "braking_frame_weight: expected a finite number >= 0"),
+        ({"braking_frame_weight": float("nan")}, "braking_frame_weight: expected a finite number >= 0"),
         ({"braking_frame_weight": 0}, "braking_frame_weight: must be > 0"),
-        ({"rl_weight": -1.0}, "rl_weight: expected a number >= 0"),
+        ({"rl_weight": -1.0}, "rl_weight: expected a finite number >= 0"),
         ({"classification": "ce"}, "classification: expected 'kl' or 'focal'"),
     ],
 )

@@ -11,6 +11,7 @@ from torch.nn import functional as F
 from agents.distilldrive.model import STATUS_SCALE
 from agents.distilldrive.vocab import MODES_PER_COMMAND
 from simbench.control import PLAN_DT, PLAN_STEPS
+from simbench.errors import is_number
 from simbench.observe.structured import STATUS_DIM
 
 BRAKING_SHARE = 0.8  # a plan brakes when it covers under this share of the distance at constant speed
@@ -30,11 +31,17 @@ class LossConfig:
     def __post_init__(self) -> None:
         if self.classification not in ("kl", "focal"):
             raise ValueError(f"classification: expected 'kl' or 'focal', got {self.classification!r}")
-        weights = ("trajectory_weight", "status_weight", "classification_weight", "rl_weight", "braking_frame_weight")
-        for name in (*weights, "gamma"):
+        for name in (
+            "trajectory_weight",
+            "status_weight",
+            "classification_weight",
+            "rl_weight",
+            "gamma",
+            "braking_frame_weight",
+        ):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
-                raise ValueError(f"{name}: expected a number >= 0, got {value!r}")
+            if not is_number(value) or value < 0:
+                raise ValueError(f"{name}: expected a finite number >= 0, got {value!r}")
         if self.braking_frame_weight == 0:
             raise ValueError("braking_frame_weight: must be > 0 (1 weighs every frame the same)")
 

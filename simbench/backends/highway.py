@@ -22,7 +22,7 @@ from highway_env.vehicle.objects import Obstacle
 
 from simbench.backends import snapshot
 from simbench.control import Control, bicycle_step
-from simbench.errors import UserError
+from simbench.errors import UserError, is_number
 from simbench.geometry import wrap_angle
 from simbench.scenario import ScenarioSpec
 from simbench.world import AgentKind, Agents, Command, EgoState, LaneMap, LaneType, Route, Signal, World
@@ -182,7 +182,7 @@ def check_spec(spec: ScenarioSpec) -> None:
             if isinstance(default, bool):
                 ok = isinstance(value, bool)
             elif isinstance(default, (int, float)):
-                ok = isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value)
+                ok = is_number(value)
             else:
                 ok = default is None or isinstance(value, type(default))
             if not ok:

@@ -26,7 +26,7 @@ from libsumo import constants as tc
 
 from simbench.backends import snapshot
 from simbench.control import Control, bicycle_step
-from simbench.errors import UserError
+from simbench.errors import UserError, is_number
 from simbench.geometry import interpolate_polyline, wrap_angle
 from simbench.scenario import SCENARIO_DIR, ScenarioSpec
 from simbench.world import AgentKind, Agents, Command, EgoState, LaneMap, LaneType, Route, Signal, World
@@ -258,7 +258,7 @@ def _check_keys(spec: ScenarioSpec, name: str, given: dict[str, Any], known: set
 
 
 def _is_number(value: Any, low: float = 0.0) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value >= low
+    return is_number(value) and value >= low
 
 
 def check_spec(spec: ScenarioSpec) -> None:
