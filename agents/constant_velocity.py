@@ -5,6 +5,7 @@ from __future__ import annotations
 from agents.planning import straight_plan
 from simbench.agent import Agent, AgentInput
 from simbench.control import Plan
+from simbench.observe.structured import STATUS_SPEED
 
 
 class ConstantVelocityAgent(Agent):
@@ -12,4 +13,4 @@ class ConstantVelocityAgent(Agent):
     inputs = frozenset({"status"})
 
     def act(self, observation: AgentInput) -> Plan:
-        return straight_plan(float(observation.status[6]))
+        return straight_plan(float(observation.status[STATUS_SPEED]))

@@ -27,6 +27,7 @@ from agents.distilldrive.vocab import command_modes
 from simbench.agent import AgentInput
 from simbench.control import PLAN_DT, PLAN_STEPS
 from simbench.geometry import interpolate_polyline, polyline_arclength
+from simbench.observe.structured import STATUS_SPEED
 
 if TYPE_CHECKING:
     import torch
@@ -72,7 +73,7 @@ class RescoreVariant(TeacherAgent):
             keep = travelled <= travelled[choice] + 0.5
             options, option_logits, choice = options[keep], option_logits[keep], int(np.argmax(option_logits[keep]))
         if self.brake > 0:
-            brake = brake_along(options[choice], float(observation.status[6]), self.brake)
+            brake = brake_along(options[choice], float(observation.status[STATUS_SPEED]), self.brake)
             options, option_logits = np.concatenate([options, brake[None]]), np.append(option_logits, -np.inf)
         ego = ego_boxes(densify(options))
         off_road = first_off_road(ego[:, : self.lane_steps], observation.structured, self.open_ends)

@@ -23,6 +23,7 @@ from agents.distilldrive.losses import (
 from agents.distilldrive.model import Teacher, TeacherConfig
 from agents.distilldrive.vocab import build_vocabulary
 from simbench.errors import UserError
+from simbench.observe.structured import STATUS_SPEED
 
 N_A, T, N_L, N_P = 32, 4, 32, 20
 torch.set_num_threads(1)  # small models: threads only add contention on a shared 2-core machine
@@ -36,7 +37,7 @@ def synthetic_batch(batch: int = 8, seed: int = 0) -> dict[str, torch.Tensor]:
     speed = 5 + 20 * torch.rand(batch, 1, generator=g)
     plan = torch.stack([speed * t, torch.zeros(batch, 8), torch.zeros(batch, 8)], -1)
     status = torch.zeros(batch, 10)
-    status[:, 6] = speed[:, 0]
+    status[:, STATUS_SPEED] = speed[:, 0]
     return {
         "agents": agents,
         "agent_mask": agents[..., -1, -1] > 0,

@@ -9,7 +9,7 @@ from simbench.backends import make_backend
 from simbench.control import Control
 from simbench.geometry import to_local
 from simbench.observe.bev import CHANNELS, BevRenderer
-from simbench.observe.structured import StructuredObserver
+from simbench.observe.structured import STATUS_SPEED, StructuredObserver
 from simbench.scenario import load_scenario
 from simbench.world import World
 
@@ -145,7 +145,7 @@ def test_structured_lanes_in_ego_frame(history, structured) -> None:
 
 def test_structured_status(history, structured) -> None:
     ego = history[-1].ego
-    np.testing.assert_allclose(structured.status[6], ego.speed, rtol=1e-6)
+    np.testing.assert_allclose(structured.status[STATUS_SPEED], ego.speed, rtol=1e-6)
     assert structured.command == int(history[-1].route.command)
 
 

@@ -12,7 +12,7 @@ from agents.distilldrive.model import STATUS_SCALE
 from agents.distilldrive.vocab import MODES_PER_COMMAND
 from simbench.control import PLAN_DT, PLAN_STEPS
 from simbench.errors import is_number
-from simbench.observe.structured import STATUS_DIM
+from simbench.observe.structured import STATUS_DIM, STATUS_SPEED
 
 BRAKING_SHARE = 0.8  # a plan brakes when it covers under this share of the distance at constant speed
 
@@ -86,7 +86,7 @@ def imitation_loss(
     plan = batch["expert_plan"]
     modes = target_modes(anchors, plan, batch["command"])
     best = modes[:, 0]
-    weight = 1.0 + (cfg.braking_frame_weight - 1.0) * plan_brakes(plan, batch["status"][:, 6]).float()
+    weight = 1.0 + (cfg.braking_frame_weight - 1.0) * plan_brakes(plan, batch["status"][:, STATUS_SPEED]).float()
     weight = weight / weight.sum()
     chosen = out["trajectories"][torch.arange(len(best)), best]
     trajectory = ((chosen - plan).abs().mean((1, 2)) * weight).sum()
@@ -117,7 +117,7 @@ class StatusQNetworks(nn.Module):
             status = out["status"] * STATUS_SCALE
             chosen = out["trajectories"][torch.arange(len(best)), best, :, :2]
             plan = batch["expert_plan"][..., :2]
-            speed = status[:, 6]
+            speed = status[:, STATUS_SPEED]
             first_step = chosen[:, 0].norm(dim=-1)
             low, high = cfg.speed_range
             terms = [

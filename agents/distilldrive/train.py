@@ -27,6 +27,7 @@ from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConf
 from agents.distilldrive.vocab import build_vocabulary, command_modes
 from simbench.errors import UserError
 from simbench.geometry import box_corners, boxes_overlap
+from simbench.observe.structured import STATUS_SPEED
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -76,7 +77,7 @@ def open_loop_metrics(plan: torch.Tensor, batch: dict[str, torch.Tensor]) -> dic
     frames in which the plan brakes too (`brake_recall`, NaN without any)."""
     error = (plan[..., :2] - batch["expert_plan"][..., :2]).norm(dim=-1)
     metrics = {f"l2_{t}s": error[:, 2 * t - 1].mean().item() for t in (1, 2, 3)}
-    speed = batch["status"][:, 6]
+    speed = batch["status"][:, STATUS_SPEED]
     expert_brakes = plan_brakes(batch["expert_plan"], speed)
     metrics["brake_recall"] = plan_brakes(plan, speed)[expert_brakes].float().mean().item()
     p = plan.numpy()
@@ -216,7 +217,8 @@ def evaluate_teacher(model: Teacher, dataset: FrameDataset, loss_cfg: LossConfig
         _, _, terms = imitation_loss(out, batch, model.planner.anchors, loss_cfg)
         chosen = select_modes(out["logits"], batch["command"])
         plans.append(out["trajectories"][torch.arange(len(chosen)), chosen])
-        terms["status_l1_speed"] = (out["status"][:, 6] * STATUS_SCALE[6] - batch["status"][:, 6]).abs().mean().item()
+        predicted_speed = out["status"][:, STATUS_SPEED] * STATUS_SCALE[STATUS_SPEED]
+        terms["status_l1_speed"] = (predicted_speed - batch["status"][:, STATUS_SPEED]).abs().mean().item()
         for key, value in terms.items():
             totals[key] = totals.get(key, 0.0) + value * len(batch["command"])
     means = {key: value / len(dataset) for key, value in totals.items()}

@@ -21,6 +21,7 @@ from simbench.world import Signal, World
 AGENT_FEATURES = 9
 LANE_FEATURES = 8
 STATUS_DIM = 10
+STATUS_SPEED = 6  # index of the forward speed (m/s) in the ego status
 EGO_HISTORY_FEATURES = 6
 
 
