@@ -10,7 +10,7 @@ import pytest
 import torch
 import yaml
 
-from agents.distilldrive.agent import load_weights
+from agents.distilldrive.agent import load_model, load_weights
 from agents.distilldrive.data import oversample
 from agents.distilldrive.losses import (
     LossConfig,
@@ -213,6 +213,10 @@ def test_weights_load_without_pickle_and_bad_files_are_user_errors(tmp_path):
     corrupt.write_bytes(b"\x00" * 64)
     with pytest.raises(UserError, match="not a valid safetensors"):
         load_weights(corrupt)
+    foreign = tmp_path / "ppo.safetensors"  # e.g. the PPO agent's weights handed to the teacher
+    save_weights(model, foreign, {"algorithm": "ppo"})
+    with pytest.raises(UserError, match="not a teacher or ego-mlp weights file"):
+        load_model(foreign)
 
 
 def test_collect_train_run_pipeline(tmp_path, monkeypatch):

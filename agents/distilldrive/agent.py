@@ -11,6 +11,7 @@ import numpy as np
 from simbench.agent import Agent, AgentInput
 from simbench.checkpoints import load_metadata, load_state
 from simbench.control import Plan
+from simbench.errors import UserError
 
 if TYPE_CHECKING:
     import torch
@@ -28,10 +29,13 @@ def load_model(path: Path):
     from agents.distilldrive.model import EgoMLP, Teacher, TeacherConfig
 
     state, metadata = load_weights(path)
-    if metadata.get("kind") == "ego-mlp":
+    kind = metadata.get("kind")
+    if kind == "ego-mlp":
         model = EgoMLP(int(metadata.get("hidden", 128)))
-    else:
+    elif kind == "teacher":
         model = Teacher(TeacherConfig(**metadata["model"]), state["planner.anchors"])
+    else:
+        raise UserError(f"{path}: not a teacher or ego-mlp weights file (its metadata 'kind' is {kind!r})")
     model.load_state_dict(state)
     return model.eval(), metadata
 

@@ -20,7 +20,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from safetensors.torch import save_file
 from torch.utils.data import DataLoader
 
-from agents.distilldrive.agent import load_weights
+from agents.distilldrive.agent import load_model
 from agents.distilldrive.data import FrameDataset, oversample, split_roots
 from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss, plan_brakes
 from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
@@ -197,13 +197,11 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
 def _warm_start(path: Path, model_cfg: TeacherConfig, source: str) -> Teacher:
     """The teacher saved at path, checked to have the config's architecture."""
     try:
-        state, metadata = load_weights(path)
+        model, metadata = load_model(path)
     except UserError as error:  # missing, corrupt or not safetensors: say which config field named it
         raise UserError(f"{source}: field 'init': {error}") from None
     if metadata.get("kind") != "teacher" or metadata.get("model") != asdict(model_cfg):
         raise UserError(f"{source}: field 'init': {path} is not a teacher with this config's 'model' section")
-    model = Teacher(model_cfg, state["planner.anchors"])
-    model.load_state_dict(state)
     return model
 
 
