@@ -88,7 +88,8 @@ class Tracker:
 
     Longitudinal: the speed the plan asks for half a second ahead, tracked with a
     P-controller plus the plan's own acceleration, jerk-limited.  Lateral: pure
-    pursuit on the plan's path, with a speed-dependent look-ahead.
+    pursuit on the plan's path, with a speed-dependent look-ahead; past the end of a
+    plan shorter than that (creeping, stopping), along the plan's end heading.
     """
 
     def __init__(self, dt: float, limits: VehicleLimits = VehicleLimits()) -> None:
@@ -97,6 +98,7 @@ class Tracker:
         self._path: np.ndarray | None = None
         self._times: np.ndarray | None = None
         self._stations: np.ndarray | None = None
+        self._end_direction = np.array([1.0, 0.0])
         self._t0 = 0.0
         self._last_accel = 0.0
 
@@ -104,6 +106,8 @@ class Tracker:
         poses_world = to_world(plan.poses[:, :2], ego.xy, ego.heading)
         path = np.concatenate([ego.xy[None], poses_world])
         self._path = path
+        end_heading = ego.heading + plan.poses[-1, 2]
+        self._end_direction = np.array([np.cos(end_heading), np.sin(end_heading)])
         self._times = np.arange(PLAN_STEPS + 1) * PLAN_DT
         self._stations = polyline_arclength(path)
         self._t0 = t
@@ -140,8 +144,12 @@ class Tracker:
         if self._stations[-1] < 0.5:  # a plan to stand still: keep the wheels straight
             return 0.0
         station = float(project_on_polyline(rear_axle[None], self._path)[0][0])
-        goal, _ = interpolate_polyline(self._path, np.array([station + lookahead]))
-        delta = goal[0] - rear_axle
+        target = station + lookahead
+        if target <= self._stations[-1]:
+            goal = interpolate_polyline(self._path, np.array([target]))[0][0]
+        else:  # a short plan's last segment may be centimetres of a learned planner's noise: not a direction
+            goal = self._path[-1] + (target - self._stations[-1]) * self._end_direction
+        delta = goal - rear_axle
         alpha = wrap_angle(np.arctan2(delta[1], delta[0]) - ego.heading)
         ld = max(np.linalg.norm(delta), 1e-3)
         return float(np.arctan2(2.0 * self.limits.wheelbase * np.sin(alpha), ld))
