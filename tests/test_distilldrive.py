@@ -219,6 +219,21 @@ def test_weights_load_without_pickle_and_bad_files_are_user_errors(tmp_path):
         load_model(foreign)
 
 
+RECIPES = sorted(p for p in (Path(__file__).parents[1] / "configs").glob("*.yaml") if p.name != "ppo.yaml")
+
+
+@pytest.mark.parametrize("recipe", RECIPES, ids=lambda p: p.stem)
+def test_shipped_weights_were_trained_by_their_committed_recipe(recipe):
+    """The config each shipped file records equals the committed recipe that names it as output (apart from
+    where that run wrote its files): editing a recipe without retraining its weights fails here."""
+    from simbench.checkpoints import load_metadata
+
+    config = yaml.safe_load(recipe.read_text())
+    recorded = load_metadata(Path(__file__).parents[1] / config["output"])["config"]
+    where = ("output", "run_dir")
+    assert {k: v for k, v in recorded.items() if k not in where} == {k: v for k, v in config.items() if k not in where}
+
+
 def test_collect_train_run_pipeline(tmp_path, monkeypatch):
     from simbench.collect import collect
     from simbench.runner import Job, run_episode
