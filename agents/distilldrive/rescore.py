@@ -78,12 +78,17 @@ def first_contact(ego: np.ndarray, structured: StructuredObservation, dt: float 
     return np.where(hit.any(axis=1), hit.argmax(axis=1), n_steps)
 
 
+def lane_segments(mask: np.ndarray) -> np.ndarray:
+    """[L, P-1] True where both end points of a lane chunk's segment are valid points (mask [L, P])."""
+    return mask[:, :-1] & mask[:, 1:]
+
+
 def open_lane_ends(structured: StructuredObservation) -> np.ndarray:
     """[L, P-1] True at each lane chunk's last segment where no chunk starts within 1 m of its end: the
     lane leaves the observation there (the map's edge, or the radius cut). Chunks of one lane share end
     points, and a successor lane starts where its predecessor ends."""
     lanes, mask = structured.lanes, structured.lane_mask
-    segment = mask[:, :-1] & mask[:, 1:]
+    segment = lane_segments(mask)
     last = segment & ~np.concatenate([segment[:, 1:], np.zeros((len(segment), 1), bool)], axis=1)
     starts = lanes[:, 0, :2][mask[:, 0]]
     if not len(starts):
@@ -99,8 +104,8 @@ def first_off_road(ego: np.ndarray, structured: StructuredObservation, open_ends
     lanes that leave the observation (open_lane_ends) extend straight on past their last point."""
     m, n_steps = ego.shape[:2]
     corners = ego.reshape(-1, 2)
-    lanes, mask = structured.lanes, structured.lane_mask
-    segment = mask[:, :-1] & mask[:, 1:]
+    lanes = structured.lanes
+    segment = lane_segments(structured.lane_mask)
     start, end = lanes[:, :-1, :2][segment], lanes[:, 1:, :2][segment]  # [S, 2]
     if not len(start):
         return np.full(m, n_steps)
