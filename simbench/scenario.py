@@ -9,7 +9,7 @@ from typing import Any
 
 import yaml
 
-from simbench.errors import UserError
+from simbench.errors import UserError, is_number
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 BACKENDS = ("highway", "sumo")
@@ -76,16 +76,13 @@ def spec_from_dict(data: Any, source: str) -> ScenarioSpec:
     for name, low, high in [("duration_s", 1.0, 3600.0), ("physics_hz", 5.0, 20.0), ("replan_period_s", 0.05, 4.0)]:
         if name in values:
             value = values[name]
-            _check(isinstance(value, (int, float)) and not isinstance(value, bool), source, name, "must be a number")
+            _check(is_number(value), source, name, "must be a number")
             _check(low <= value <= high, source, name, f"must be in [{low}, {high}], got {value}")
             values[name] = float(value)
     if "speed_range" in values:
         rng = values["speed_range"]
         _check(
-            isinstance(rng, list)
-            and len(rng) == 2
-            and all(isinstance(v, (int, float)) for v in rng)
-            and 0 <= rng[0] < rng[1],
+            isinstance(rng, list) and len(rng) == 2 and all(is_number(v) for v in rng) and 0 <= rng[0] < rng[1],
             source,
             "speed_range",
             "must be [min, max] m/s with 0 <= min < max",
@@ -95,7 +92,7 @@ def spec_from_dict(data: Any, source: str) -> ScenarioSpec:
         _check(values["command"] in COMMANDS, source, "command", f"must be one of {', '.join(COMMANDS)}")
     if values.get("ego_speed") is not None:
         _check(
-            isinstance(values["ego_speed"], (int, float)) and values["ego_speed"] >= 0,
+            is_number(values["ego_speed"]) and values["ego_speed"] >= 0,
             source,
             "ego_speed",
             "must be >= 0",

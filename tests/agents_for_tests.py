@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.planning import straight_plan
 from simbench.agent import Agent, AgentInput
 from simbench.control import Control, Plan
 from simbench.observe.structured import STATUS_SPEED
@@ -47,9 +48,7 @@ class DuckTypedAgent:
         assert observation.world is None, "undeclared privileged input leaked"
         assert observation.bev.shape == (9, 128, 128) and observation.bev.dtype == np.uint8
         assert observation.structured.agents.shape == (32, 4, 9)
-        speed = float(observation.status[STATUS_SPEED])
-        t = (np.arange(8) + 1) * 0.5
-        return Plan(np.stack([speed * t, np.zeros(8), np.zeros(8)], -1))
+        return _straight(observation)
 
 
 class InfAgent(Agent):
@@ -74,9 +73,7 @@ class InfControlAgent(Agent):
 
 
 def _straight(observation: AgentInput) -> Plan:
-    speed = float(observation.status[STATUS_SPEED])
-    t = (np.arange(8) + 1) * 0.5
-    return Plan(np.stack([speed * t, np.zeros(8), np.zeros(8)], -1))
+    return straight_plan(float(observation.status[STATUS_SPEED]))
 
 
 class HangingAgent(Agent):
