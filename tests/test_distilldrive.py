@@ -17,6 +17,7 @@ from agents.distilldrive.losses import (
     StatusQNetworks,
     imitation_loss,
     plan_brakes,
+    plan_launches,
     soft_labels,
     target_modes,
 )
@@ -156,12 +157,29 @@ def test_plan_brakes_against_the_constant_speed_distance():
     assert plan_brakes(plans, torch.tensor([10.0, 10.0, 0.0])).tolist() == [False, True, False]
 
 
+def test_plan_launches_only_from_standing():
+    t = torch.arange(1, 9, dtype=torch.float32) * 0.5
+    plans = torch.stack([torch.stack([end / 4 * t, torch.zeros(8), torch.zeros(8)], -1) for end in (5.0, 2.0, 5.0)])
+    assert plan_launches(plans, torch.tensor([0.0, 0.0, 2.0])).tolist() == [True, False, False]
+
+
+def _brake(batch: dict[str, torch.Tensor]) -> None:
+    batch["expert_plan"][:2, :, 0] *= 0.5  # half the constant-speed distance
+
+
+def _launch(batch: dict[str, torch.Tensor]) -> None:
+    batch["status"][:2, STATUS_SPEED] = 0.0  # standing, while the plan drives on
+
+
 @pytest.mark.parametrize("classification", ["kl", "focal"])
-def test_braking_frame_weight_scales_only_the_braking_frames(classification):
+@pytest.mark.parametrize(
+    ("field", "mark_first_two"), [("braking_frame_weight", _brake), ("launch_frame_weight", _launch)]
+)
+def test_frame_weight_scales_only_its_frames(classification, field, mark_first_two):
     torch.manual_seed(0)
     model = make_teacher().eval()
     batch = synthetic_batch(8)
-    batch["expert_plan"][:2, :, 0] *= 0.5  # the first two frames brake to half the constant-speed distance
+    mark_first_two(batch)
     with torch.no_grad():
         out = model(batch)
     anchors = model.planner.anchors
@@ -169,14 +187,14 @@ def test_braking_frame_weight_scales_only_the_braking_frames(classification):
     def terms(weight: float, rows: slice = slice(None)) -> dict[str, float]:
         frames = {key: value[rows] for key, value in batch.items()}
         outputs = {key: value[rows] for key, value in out.items()}
-        cfg = LossConfig(classification=classification, braking_frame_weight=weight)
+        cfg = LossConfig(classification=classification, **{field: weight})
         return imitation_loss(outputs, frames, anchors, cfg)[2]
 
     plain, weighted = terms(1.0), terms(4.0)
-    braking, cruising = terms(1.0, slice(0, 2)), terms(1.0, slice(2, 8))
+    marked, others = terms(1.0, slice(0, 2)), terms(1.0, slice(2, 8))
     for key in ("il_traj", "il_cls"):  # a mean with weight 4 on 2 frames and 1 on 6
-        assert plain[key] == pytest.approx((2 * braking[key] + 6 * cruising[key]) / 8, rel=1e-5)
-        assert weighted[key] == pytest.approx((8 * braking[key] + 6 * cruising[key]) / 14, rel=1e-5)
+        assert plain[key] == pytest.approx((2 * marked[key] + 6 * others[key]) / 8, rel=1e-5)
+        assert weighted[key] == pytest.approx((8 * marked[key] + 6 * others[key]) / 14, rel=1e-5)
     assert weighted["il_status"] == pytest.approx(plain["il_status"])
 
 
@@ -186,6 +204,7 @@ def test_braking_frame_weight_scales_only_the_braking_frames(classification):
         ({"braking_frame_weight": "four"}, "braking_frame_weight: expected a finite number >= 0"),
         ({"braking_frame_weight": float("nan")}, "braking_frame_weight: expected a finite number >= 0"),
         ({"braking_frame_weight": 0}, "braking_frame_weight: must be > 0"),
+        ({"launch_frame_weight": 0}, "launch_frame_weight: must be > 0"),
         ({"rl_weight": -1.0}, "rl_weight: expected a finite number >= 0"),
         ({"classification": "ce"}, "classification: expected 'kl' or 'focal'"),
     ],

@@ -15,6 +15,8 @@ from simbench.errors import is_number
 from simbench.observe.structured import STATUS_DIM, STATUS_SPEED
 
 BRAKING_SHARE = 0.8  # a plan brakes when it covers under this share of the distance at constant speed
+LAUNCH_SPEED = 0.5  # m/s: an ego slower than this is standing
+LAUNCH_DISTANCE = 3.0  # m: a plan from standing launches when it moves at least this far in its 4 s
 
 
 @dataclass(frozen=True)
@@ -27,6 +29,7 @@ class LossConfig:
     gamma: float = 0.95
     speed_range: tuple[float, float] = (0.0, 30.0)
     braking_frame_weight: float = 1.0  # trajectory and mode loss weight of frames where the expert brakes
+    launch_frame_weight: float = 1.0  # the same for frames where the expert drives off from standing
 
     def __post_init__(self) -> None:
         if self.classification not in ("kl", "focal"):
@@ -38,12 +41,14 @@ class LossConfig:
             "rl_weight",
             "gamma",
             "braking_frame_weight",
+            "launch_frame_weight",
         ):
             value = getattr(self, name)
             if not is_number(value) or value < 0:
                 raise ValueError(f"{name}: expected a finite number >= 0, got {value!r}")
-        if self.braking_frame_weight == 0:
-            raise ValueError("braking_frame_weight: must be > 0 (1 weighs every frame the same)")
+        for name in ("braking_frame_weight", "launch_frame_weight"):
+            if getattr(self, name) == 0:
+                raise ValueError(f"{name}: must be > 0 (1 weighs every frame the same)")
 
 
 def plan_brakes(plan: torch.Tensor, speed: torch.Tensor) -> torch.Tensor:
@@ -52,6 +57,27 @@ def plan_brakes(plan: torch.Tensor, speed: torch.Tensor) -> torch.Tensor:
     Braking for crossing traffic is a small share of the frames (a quarter at the intersection, under 2%
     on highway and merge), and it is what the teacher fits worst; this picks those frames out."""
     return plan[:, -1, :2].norm(dim=-1) < BRAKING_SHARE * speed * PLAN_STEPS * PLAN_DT
+
+
+def plan_launches(plan: torch.Tensor, speed: torch.Tensor) -> torch.Tensor:
+    """[B] whether each plan drives off from standing: speed under LAUNCH_SPEED, last pose at least
+    LAUNCH_DISTANCE away. Never a braking frame too (that needs under 0.8 x 0.5 m/s x 4 s = 1.6 m).
+
+    Standing at a crossing, the round-12 teacher stays put in 65% (intersection) and 84% (sumo-intersection)
+    of the frames of DAgger rounds 11-12 where the expert drives off, its own training data: it copies
+    its own standstill, and waits long after the crossing has cleared."""
+    return (speed < LAUNCH_SPEED) & (plan[:, -1, :2].norm(dim=-1) >= LAUNCH_DISTANCE)
+
+
+def frame_weights(plan: torch.Tensor, speed: torch.Tensor, cfg: LossConfig) -> torch.Tensor:
+    """[B] weights (summing to 1) of the trajectory and mode terms: `braking_frame_weight` on the frames
+    where the expert's plan brakes, `launch_frame_weight` where it drives off, 1 elsewhere."""
+    weight = (
+        1.0
+        + (cfg.braking_frame_weight - 1.0) * plan_brakes(plan, speed).float()
+        + (cfg.launch_frame_weight - 1.0) * plan_launches(plan, speed).float()
+    )
+    return weight / weight.sum()
 
 
 def target_modes(anchors: torch.Tensor, plan: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
@@ -81,13 +107,12 @@ def imitation_loss(
 ) -> tuple[torch.Tensor, torch.Tensor, dict[str, float]]:
     """IL = 2 L1(best mode's trajectory) + 3 L1(status) + 0.5 KL(soft labels || softmax); also the best modes.
 
-    The trajectory and mode terms are means over frames weighted by `braking_frame_weight` where the
-    expert brakes (1 = the paper's plain mean)."""
+    The trajectory and mode terms are means over frames weighted by `frame_weights` (weights of 1: the
+    paper's plain mean)."""
     plan = batch["expert_plan"]
     modes = target_modes(anchors, plan, batch["command"])
     best = modes[:, 0]
-    weight = 1.0 + (cfg.braking_frame_weight - 1.0) * plan_brakes(plan, batch["status"][:, STATUS_SPEED]).float()
-    weight = weight / weight.sum()
+    weight = frame_weights(plan, batch["status"][:, STATUS_SPEED], cfg)
     chosen = out["trajectories"][torch.arange(len(best)), best]
     trajectory = ((chosen - plan).abs().mean((1, 2)) * weight).sum()
     status = F.l1_loss(out["status"], batch["status"] / STATUS_SCALE)

@@ -22,7 +22,7 @@ from torch.utils.data import DataLoader
 
 from agents.distilldrive.agent import load_model
 from agents.distilldrive.data import FrameDataset, oversample, split_roots
-from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss, plan_brakes
+from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss, plan_brakes, plan_launches
 from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
 from agents.distilldrive.vocab import build_vocabulary, command_modes
 from simbench.errors import UserError
@@ -74,12 +74,15 @@ def select_modes(logits: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
 def open_loop_metrics(plan: torch.Tensor, batch: dict[str, torch.Tensor]) -> dict[str, float]:
     """L2 (m) at 1 / 2 / 3 s of the chosen plan against the expert's, and its collision rate against the
     agents' recorded future boxes (the paper's nuScenes metrics); also the share of the expert's braking
-    frames in which the plan brakes too (`brake_recall`, NaN without any)."""
+    frames in which the plan brakes too (`brake_recall`) and of its launches from standing in which the
+    plan drives off too (`launch_recall`); NaN without any."""
     error = (plan[..., :2] - batch["expert_plan"][..., :2]).norm(dim=-1)
     metrics = {f"l2_{t}s": error[:, 2 * t - 1].mean().item() for t in (1, 2, 3)}
     speed = batch["status"][:, STATUS_SPEED]
     expert_brakes = plan_brakes(batch["expert_plan"], speed)
     metrics["brake_recall"] = plan_brakes(plan, speed)[expert_brakes].float().mean().item()
+    expert_launches = plan_launches(batch["expert_plan"], speed)
+    metrics["launch_recall"] = plan_launches(plan, speed)[expert_launches].float().mean().item()
     p = plan.numpy()
     future, valid = batch["agent_future"].numpy(), batch["agent_future_valid"].numpy()
     ego = box_corners(p[..., 0], p[..., 1], p[..., 2], 5.0, 2.0)  # [B, 8, 4, 2]
