@@ -26,6 +26,7 @@ from agents.distilldrive.rescore import CHECK_DT, densify, ego_boxes, first_cont
 from agents.distilldrive.vocab import command_modes
 from simbench.agent import AgentInput
 from simbench.control import PLAN_DT, PLAN_STEPS
+from simbench.errors import UserError
 from simbench.geometry import interpolate_polyline, polyline_arclength
 from simbench.observe.structured import STATUS_SPEED
 
@@ -56,7 +57,11 @@ class RescoreVariant(TeacherAgent):
 
     def __init__(self) -> None:
         super().__init__()
-        self.lane_steps = round(_env("LANE_S", 4.0) / CHECK_DT)
+        horizon = PLAN_STEPS * PLAN_DT
+        lane_s = _env("LANE_S", horizon)
+        if not 0 < lane_s <= horizon:  # longer would never pass the imminent test: plans end at 4 s
+            raise UserError(f"RESCORE_LANE_S={lane_s:g}: must be in (0, {horizon:g}] s, the plans' horizon")
+        self.lane_steps = round(lane_s / CHECK_DT)
         self.contact_steps = round(_env("CONTACT_S", 3.0) / CHECK_DT)
         self.imminent_steps = round(_env("IMMINENT_S", 0.0) / CHECK_DT)
         self.brake = _env("BRAKE", 0.0)
