@@ -61,7 +61,7 @@ def run(
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from simbench.agent import load_agent_class
+    from simbench.agent import check_agent
     from simbench.backends import check_spec
     from simbench.executors import EXECUTORS, iter_results
     from simbench.leaderboard import build_leaderboard, repair_results
@@ -74,7 +74,7 @@ def run(
         _fail("--address is for --executor ray")
     console = Console(stderr=True, width=None if sys.stderr.isatty() else 160)
     try:
-        load_agent_class(agent)
+        check_agent(agent)
         specs = [load_scenario(s) for s in scenario]
         for spec in specs:
             check_spec(spec)
@@ -212,12 +212,12 @@ def render(
 def _render_episode(agent: str, scenario: str, seed: int, out: Path, config) -> int:
     import tempfile
 
-    from simbench.agent import load_agent_class
+    from simbench.agent import check_agent
     from simbench.render import load_trace, render_trace
     from simbench.runner import Job, run_episode, trace_path
     from simbench.scenario import load_scenario
 
-    load_agent_class(agent)
+    check_agent(agent)
     spec = load_scenario(scenario)
     with tempfile.TemporaryDirectory(prefix="simbench-render-") as folder:
         record = run_episode(Job(agent, scenario, seed), save_traces=folder)
@@ -243,14 +243,14 @@ def collect(
     """Roll out an expert and store 2 Hz training frames; existing shards are kept (resumable)."""
     from rich.progress import Progress
 
-    from simbench.agent import load_agent_class
+    from simbench.agent import check_agent
     from simbench.collect import collect as run_collect
     from simbench.scenario import load_scenario
 
     try:
-        load_agent_class(expert)
+        check_agent(expert)
         if driver:
-            load_agent_class(driver)
+            check_agent(driver)
         for name in scenario:
             load_scenario(name)
     except UserError as error:

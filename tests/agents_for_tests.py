@@ -22,6 +22,16 @@ class RaisingAgent(Agent):
         raise RuntimeError("boom")
 
 
+class BrokenSetupAgent(Agent):
+    inputs = frozenset({"status"})
+
+    def __init__(self) -> None:
+        raise RuntimeError("no weights here")
+
+    def act(self, observation: AgentInput) -> Plan:
+        raise AssertionError("never built")
+
+
 class NaNAgent(Agent):
     inputs = frozenset({"status"})
 

@@ -3,6 +3,7 @@ traceback: scenario fields read by the backends, checkpoints, agent names."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -180,3 +181,31 @@ def test_corrupt_or_code_carrying_checkpoints_raise_user_error_naming_the_file(t
             load_state(tmp_path / name)
         assert str(tmp_path / name) in str(error.value) and words in str(error.value), str(error.value)
     assert not (tmp_path / "PWNED").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "env", "words"),
+    [
+        (
+            ["run", "--agent", "teacher", "-s", "merge"],
+            {"SIMBENCH_TEACHER_WEIGHTS": "missing.safetensors"},
+            "not found",
+        ),
+        (["run", "--agent", "tests.agents_for_tests:BrokenSetupAgent", "-s", "merge"], {}, "no weights here"),
+        (
+            ["collect", "-s", "merge", "--driver", "teacher", "--episodes", "1"],
+            {"SIMBENCH_TEACHER_WEIGHTS": "missing.safetensors"},
+            "not found",
+        ),
+    ],
+)
+def test_an_agent_that_cannot_be_set_up_stops_the_command_before_any_episode(tmp_path, args, env, words):
+    out = tmp_path / "out"
+    result = subprocess.run(
+        [sys.executable, "-m", "simbench.cli", *args, "--out", str(out)],
+        capture_output=True,
+        text=True,
+        env=os.environ | env,
+    )
+    assert result.returncode == 2 and words in result.stderr, result.stderr
+    assert "Traceback" not in result.stderr and not out.exists()
