@@ -17,6 +17,7 @@ from agents.distilldrive.train import open_loop_metrics, select_modes
 
 TEACHERS = (
     "teacher",
+    "teacher-dagger12",
     "teacher-dagger11",
     "teacher-dagger10",
     "teacher-dagger9",
@@ -43,7 +44,6 @@ COLUMNS = (
     "L2 3 s (m)",
     "collision",
     "brake recall",
-    "launch recall",
 )
 
 
@@ -73,7 +73,7 @@ def main() -> None:
         print(
             f"| `{name}` | {metadata['train_frames']} | {metadata['train_time_s']:.0f} | {m['l2_1s']:.2f} "
             f"| {m['l2_2s']:.2f} | {m['l2_3s']:.2f} | {100 * m['collision_rate']:.1f}% "
-            f"| {100 * m['brake_recall']:.0f}% | {100 * m['launch_recall']:.0f}% |"
+            f"| {100 * m['brake_recall']:.0f}% |"
         )
 
 

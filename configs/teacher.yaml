@@ -1,19 +1,20 @@
-# DistillDrive teacher (privileged, structured input) after twelve DAgger rounds, the shipped `teacher`. Train: simbench train teacher -c configs/teacher.yaml
-# Fine-tunes round 11 (its weights and vocabulary) for 3 epochs at a lower learning rate on all the data so
-# far, with the braking frames weighted 4 times as in round 11. New in round 12: the roundabout's shards
-# are repeated too, because the teacher entered the ring too wide and left the road there (DAC 0.80).
-# The data of rounds 0-11: configs/teacher-dagger11.yaml.
-# DAgger round 12, driven by the round-11 teacher (configs/teacher-dagger11.yaml):
-#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger11.safetensors simbench collect -s highway -s merge \
+# DistillDrive teacher (privileged, structured input) after thirteen DAgger rounds, the shipped `teacher`. Train: simbench train teacher -c configs/teacher.yaml
+# Fine-tunes round 12 (its weights and vocabulary) at a lower learning rate on all the data so far, with the
+# crossings' and the roundabout's shards repeated and the braking frames weighted 4 times, as in round 12.
+# New in round 13: 2 epochs instead of 3, so that the 169,545 training frames (repeats counted) train inside 20 minutes;
+# on the validation seeds the 2-epoch run scored as the 3-epoch one. The data of rounds 0-12:
+# configs/teacher-dagger12.yaml.
+# DAgger round 13, driven by the round-12 teacher (configs/teacher-dagger12.yaml):
+#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger12.safetensors simbench collect -s highway -s merge \
 #         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
-#         --episodes 40 --seed 480 --driver teacher --workers 2 --out data/v2-dagger12
-data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5, data/v2-dagger6, data/v2-dagger7, data/v2-dagger8, data/v2-dagger9, data/v2-dagger10, data/v2-dagger11, data/v2-dagger12]   # each folder split on its own
+#         --episodes 40 --seed 520 --driver teacher --workers 2 --out data/v2-dagger13
+data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5, data/v2-dagger6, data/v2-dagger7, data/v2-dagger8, data/v2-dagger9, data/v2-dagger10, data/v2-dagger11, data/v2-dagger12, data/v2-dagger13]   # each folder split on its own
 oversample: {intersection: 3, sumo-intersection: 2, roundabout: 2}   # training shards of these scenarios repeated
-init: agents/weights/teacher-dagger11.safetensors   # relative to the repository root
+init: agents/weights/teacher-dagger12.safetensors   # relative to the repository root
 output: agents/weights/teacher.safetensors
 run_dir: runs/teacher
 seed: 0
-epochs: 3
+epochs: 2
 batch_size: 64
 lr: 0.0003
 threads: 2
