@@ -107,22 +107,24 @@ def test_resume_skips_done_episodes_and_reruns_a_truncated_last_line(tmp_path):
 
 def test_ctrl_c_stops_cleanly_and_resume_finishes(tmp_path):
     out = tmp_path / "r.jsonl"
-    args = ["--agent", T + "SlowAgent", "--episodes", "4", "--workers", "2", "--out", str(out)]
+    episodes = 8  # four rounds of two: the run goes on well after the first records, even on a busy machine
+    args = ["--agent", T + "SlowAgent", "--episodes", str(episodes), "--workers", "2", "--out", str(out)]
     command = [sys.executable, "-m", "simbench.cli", "run", "--scenario", SHORT, *args]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 60
+    deadline = time.time() + 120
     while time.time() < deadline and not (out.exists() and out.read_text().count("\n") >= 1):
-        time.sleep(0.2)
+        time.sleep(0.1)
+    assert process.poll() is None, "the run ended before the test could interrupt it"
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=30)
     assert process.returncode == 130, stderr
     assert "interrupted" in stderr and "--resume" in stderr and "Traceback" not in stderr
     done = _lines(out)  # valid JSONL
-    assert 1 <= len(done) < 4
+    assert 1 <= len(done) < episodes
     result = _cli(*args, "--resume")
     assert result.returncode == 0, result.stderr
     assert f"skipping {len(done)} episodes" in result.stderr
-    assert sorted(r["seed"] for r in _lines(out)) == list(range(4))
+    assert sorted(r["seed"] for r in _lines(out)) == list(range(episodes))
 
 
 def test_workers_of_a_killed_run_exit_quietly(tmp_path):
