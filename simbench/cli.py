@@ -56,6 +56,7 @@ def run(
     save_traces: Path | None = typer.Option(None, help="Keep each episode's trace (.npz) under this folder."),
 ) -> None:
     """Run closed-loop episodes, append results to --out and print a summary table."""
+    import signal
     import warnings
 
     from rich.console import Console
@@ -99,6 +100,9 @@ def run(
     out.parent.mkdir(parents=True, exist_ok=True)
     columns = TextColumn(f"{agent} on {', '.join(s.name for s in specs)}"), BarColumn(), MofNCompleteColumn()
     written = 0
+    # Ctrl-C must reach the loop below as KeyboardInterrupt, whatever the libraries set up by the checks
+    # above (pygame / SDL through highway-env) did with SIGINT.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         with (
             open(out, "a") as handle,
