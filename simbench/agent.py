@@ -98,9 +98,8 @@ def make_agent(name: str) -> Agent:
 def check_agent(name: str) -> None:
     """Build the agent once before any worker starts, so that a mistake in its own set-up (a weights file
     that is missing, say) stops the command with its message instead of failing every episode."""
-    cls = load_agent_class(name)
     try:
-        cls()
+        make_agent(name)
     except UserError:
         raise
     except Exception as error:  # noqa: BLE001 - a user's agent may raise anything; report it, not a traceback

@@ -100,8 +100,8 @@ def run(
     out.parent.mkdir(parents=True, exist_ok=True)
     columns = TextColumn(f"{agent} on {', '.join(s.name for s in specs)}"), BarColumn(), MofNCompleteColumn()
     written = 0
-    # Ctrl-C must reach the loop below as KeyboardInterrupt, whatever the libraries set up by the checks
-    # above (pygame / SDL through highway-env) did with SIGINT.
+    # Ctrl-C must reach the loop below as KeyboardInterrupt. Fresh-clone CI runs once ignored it (cause not
+    # found; the checks above set up pygame / SDL, which install signal handlers of their own).
     signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         with (
