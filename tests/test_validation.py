@@ -88,8 +88,10 @@ def test_scenario_fields_are_checked(tmp_path, text, field):
     assert str(path) in str(error.value) and f"'{field}'" in str(error.value)
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "simbench.cli", *args], capture_output=True, text=True)
+def _cli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    """The CLI in a subprocess, with env added to this process's environment."""
+    command = [sys.executable, "-m", "simbench.cli", *args]
+    return subprocess.run(command, capture_output=True, text=True, env=os.environ | (env or {}))
 
 
 def test_cli_rejects_a_bad_backend_field_and_invalid_yaml_with_exit_2(tmp_path):
@@ -201,11 +203,6 @@ def test_corrupt_or_code_carrying_checkpoints_raise_user_error_naming_the_file(t
 )
 def test_an_agent_that_cannot_be_set_up_stops_the_command_before_any_episode(tmp_path, args, env, words):
     out = tmp_path / "out"
-    result = subprocess.run(
-        [sys.executable, "-m", "simbench.cli", *args, "--out", str(out)],
-        capture_output=True,
-        text=True,
-        env=os.environ | env,
-    )
+    result = _cli(*args, "--out", str(out), env=env)
     assert result.returncode == 2 and words in result.stderr, result.stderr
     assert "Traceback" not in result.stderr and not out.exists()
