@@ -24,7 +24,7 @@ import yaml
 
 from simbench.agent import Agent, AgentInput
 from simbench.control import Control
-from simbench.errors import UserError
+from simbench.errors import UserError, make_folder
 
 WEIGHTS = Path(__file__).parent / "weights" / "ppo.safetensors"
 ACCEL_RANGE = (-5.0, 2.0)  # m/s^2; the top is inside the comfort bound (2.4)
@@ -172,7 +172,7 @@ def train(config_path: Path, out_dir: Path | None) -> None:
     for scenario in scenarios:
         load_scenario(scenario)  # a bad name fails here, with the valid names
     out = Path(out_dir or config.get("out", "agents/weights"))
-    out.mkdir(parents=True, exist_ok=True)
+    make_folder(out, "--out")
     n_envs, seed = int(config.get("n_envs", 2)), int(config.get("seed", 0))
     factories = [functools.partial(_make_env, scenarios[k % len(scenarios)]) for k in range(n_envs)]
     vec_cls = SubprocVecEnv if config.get("vec_env", "subproc") == "subproc" else DummyVecEnv

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import typer
 
-from simbench.errors import UserError
+from simbench.errors import UserError, make_folder
 
 app = typer.Typer(
     help="simbench: closed-loop driving benchmark on highway-env and SUMO (PDMS scoring).",
@@ -81,6 +81,9 @@ def run(
             check_spec(spec)
         if out.is_dir():
             raise UserError(f"--out {out} is a folder; give a .jsonl file")
+        make_folder(out.parent, "--out")
+        if save_traces:
+            make_folder(save_traces, "--save-traces")
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             existing = repair_results(out)  # cuts a truncated last line so appending is safe
@@ -97,7 +100,6 @@ def run(
         records = [done[key] for key in dict.fromkeys(keys) if key in done]
         jobs = [j for j, key in zip(jobs, keys) if key not in done]
         console.print(f"resume: skipping {len(records)} episodes already in {out}; {len(jobs)} to run")
-    out.parent.mkdir(parents=True, exist_ok=True)
     columns = TextColumn(f"{agent} on {', '.join(s.name for s in specs)}"), BarColumn(), MofNCompleteColumn()
     written = 0
     # Ctrl-C must reach the loop below as KeyboardInterrupt. Fresh-clone CI runs once ignored it (cause not
@@ -257,6 +259,7 @@ def collect(
             check_agent(driver)
         for name in scenario:
             load_scenario(name)
+        make_folder(out, "--out")
     except UserError as error:
         _fail(str(error))
     with Progress() as progress:

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from simbench.errors import make_folder
 from simbench.leaderboard import build_leaderboard
 
 BOOTSTRAP_SAMPLES = 2000
@@ -87,6 +88,6 @@ def plot_leaderboard(records: list[dict[str, Any]], path: str | Path) -> None:
     handles = [Patch(color=colours[i], label=agent) for i, agent in enumerate(agents)]
     fig.legend(handles=handles, loc="lower center", ncol=min(len(agents), 6), fontsize=9, frameon=False)
     fig.tight_layout(rect=(0, 0.07, 1, 1))
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    make_folder(Path(path).parent, "--plot")
     fig.savefig(path, dpi=110)
     plt.close(fig)

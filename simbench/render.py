@@ -19,7 +19,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from simbench.errors import UserError
+from simbench.errors import UserError, make_folder
 from simbench.geometry import box_corners, boxes_overlap, to_local, to_world
 from simbench.trace import Trace
 from simbench.world import AgentKind, Signal
@@ -264,7 +264,7 @@ def render_trace(trace: Trace, out: str | Path, config: RenderConfig = RenderCon
     renderer = FrameRenderer(trace, config)
     frames = [renderer.frame(step) for step in renderer.steps()]
     fps = 1.0 / (trace.dt * config.every)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    make_folder(out.parent, "--out")
     import imageio.v2 as imageio
 
     if out.suffix.lower() == ".gif":

@@ -206,3 +206,21 @@ def test_an_agent_that_cannot_be_set_up_stops_the_command_before_any_episode(tmp
     result = _cli(*args, "--out", str(out), env=env)
     assert result.returncode == 2 and words in result.stderr, result.stderr
     assert "Traceback" not in result.stderr and not out.exists()
+
+
+@pytest.mark.parametrize("command", ["run", "collect", "train"])
+def test_an_output_folder_behind_a_broken_link_is_refused_before_any_work(tmp_path, command):
+    """A checkout whose `data` or `runs` is a link to another machine's disk: exit 2 naming the link."""
+    link = tmp_path / "data"
+    link.symlink_to(tmp_path / "elsewhere" / "data")
+    config = tmp_path / "teacher.yaml"
+    config.write_text(f"data: x\noutput: out.safetensors\nepochs: 1\nbatch_size: 2\nseed: 0\nrun_dir: {link}/run\n")
+    args = {
+        "run": ["run", "--agent", "idm", "-s", "merge", "--out", str(link / "r.jsonl")],
+        "collect": ["collect", "-s", "merge", "--episodes", "1", "--out", str(link / "v2")],
+        "train": ["train", "teacher", "--config", str(config)],
+    }[command]
+    result = _cli(*args)
+    assert result.returncode == 2, result.stderr
+    assert f"{link} is a link to {tmp_path / 'elsewhere' / 'data'}, which does not exist" in result.stderr
+    assert "Traceback" not in result.stderr and not (tmp_path / "elsewhere").exists()

@@ -25,7 +25,7 @@ from agents.distilldrive.data import FrameDataset, oversample, split_roots
 from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss, plan_brakes, plan_launches
 from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
 from agents.distilldrive.vocab import build_vocabulary, command_modes
-from simbench.errors import UserError
+from simbench.errors import UserError, make_folder
 from simbench.geometry import box_corners, boxes_overlap
 from simbench.observe.structured import STATUS_SPEED
 
@@ -119,7 +119,8 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
     model_cfg = _dataclass_from(TeacherConfig, config.get("model", {}), str(config_path), "model")
     loss_cfg = _dataclass_from(LossConfig, config.get("loss", {}), str(config_path), "loss")
     run_dir = Path(out or config.get("run_dir", "runs/teacher"))
-    run_dir.mkdir(parents=True, exist_ok=True)
+    make_folder(run_dir, f"{config_path}: field 'run_dir'")
+    make_folder((REPO / config["output"]).parent, f"{config_path}: field 'output'")
     generator = seed_everything(int(config["seed"]))
     torch.set_num_threads(int(config.get("threads", 2)))
 
@@ -229,7 +230,8 @@ def evaluate_teacher(model: Teacher, dataset: FrameDataset, loss_cfg: LossConfig
 def train_ego_mlp(config_path: Path, out: Path | None = None) -> None:
     config = load_config(config_path)
     run_dir = Path(out or config.get("run_dir", "runs/ego-mlp"))
-    run_dir.mkdir(parents=True, exist_ok=True)
+    make_folder(run_dir, f"{config_path}: field 'run_dir'")
+    make_folder((REPO / config["output"]).parent, f"{config_path}: field 'output'")
     generator = seed_everything(int(config["seed"]))
     train_paths, val_paths = split_roots(
         config["data"], float(config.get("validation_share", 0.1)), config.get("scenarios")
