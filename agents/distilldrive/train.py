@@ -54,6 +54,16 @@ def _dataclass_from(cls, values: dict[str, Any], source: str, section: str):
         raise UserError(f"{source}: section '{section}': {error}") from None
 
 
+def _output_folders(config: dict[str, Any], config_path: Path, out: Path | None, default_run_dir: str) -> Path:
+    """Create the run folder (log, checkpoints) and the output weights' folder before any work, so that a
+    path that cannot be written fails at once rather than after training; returns the run folder."""
+    run_dir = make_folder(
+        Path(out or config.get("run_dir", default_run_dir)), "--out" if out else f"{config_path}: field 'run_dir'"
+    )
+    make_folder((REPO / config["output"]).parent, f"{config_path}: field 'output'")
+    return run_dir
+
+
 def seed_everything(seed: int) -> torch.Generator:
     random.seed(seed)
     np.random.seed(seed)
@@ -118,9 +128,7 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
     config = load_config(config_path)
     model_cfg = _dataclass_from(TeacherConfig, config.get("model", {}), str(config_path), "model")
     loss_cfg = _dataclass_from(LossConfig, config.get("loss", {}), str(config_path), "loss")
-    run_dir = Path(out or config.get("run_dir", "runs/teacher"))
-    make_folder(run_dir, f"{config_path}: field 'run_dir'")
-    make_folder((REPO / config["output"]).parent, f"{config_path}: field 'output'")
+    run_dir = _output_folders(config, config_path, out, "runs/teacher")
     generator = seed_everything(int(config["seed"]))
     torch.set_num_threads(int(config.get("threads", 2)))
 
@@ -229,9 +237,7 @@ def evaluate_teacher(model: Teacher, dataset: FrameDataset, loss_cfg: LossConfig
 
 def train_ego_mlp(config_path: Path, out: Path | None = None) -> None:
     config = load_config(config_path)
-    run_dir = Path(out or config.get("run_dir", "runs/ego-mlp"))
-    make_folder(run_dir, f"{config_path}: field 'run_dir'")
-    make_folder((REPO / config["output"]).parent, f"{config_path}: field 'output'")
+    run_dir = _output_folders(config, config_path, out, "runs/ego-mlp")
     generator = seed_everything(int(config["seed"]))
     train_paths, val_paths = split_roots(
         config["data"], float(config.get("validation_share", 0.1)), config.get("scenarios")
