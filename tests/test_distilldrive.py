@@ -22,7 +22,7 @@ from agents.distilldrive.losses import (
     target_modes,
 )
 from agents.distilldrive.model import Teacher, TeacherConfig
-from agents.distilldrive.vocab import build_vocabulary
+from agents.distilldrive.vocab import STANDSTILL_M, build_vocabulary
 from simbench.errors import UserError
 from simbench.observe.structured import STATUS_SPEED
 
@@ -94,6 +94,30 @@ def test_vocabulary_groups_by_command_and_is_deterministic():
     assert anchors.shape == (18, 8, 3)
     np.testing.assert_array_equal(anchors, build_vocabulary(plans, commands, seed=3))
     assert anchors[:6, :, 1].mean() > 5 > anchors[6:, :, 1].mean()
+
+
+def test_standstill_vocabulary_gives_standing_and_driving_off_their_own_modes():
+    """Plain k-means spends a command's modes on the many fast plans and labels standing and driving off
+    from standing with one slow mode; the standstill vocabulary separates the two."""
+    steps = np.arange(1, 9)[:, None] * 0.5
+    fast = [np.concatenate([v * steps, np.zeros((8, 2))], 1) for v in np.linspace(8, 30, 120)]
+    launch = np.concatenate([0.6 * steps**2, np.zeros((8, 2))], 1)  # 0 -> 4.8 m/s, 9.6 m in 4 s
+    plans = np.stack(fast + [launch] * 10 + [np.zeros((8, 3))] * 30).astype(np.float32)
+    commands = np.ones(len(plans), np.int64)
+    standing, driving_off = torch.zeros(1, 8, 3), torch.from_numpy(launch[None]).float()
+
+    def labels(kind: str) -> tuple[int, int]:
+        anchors = torch.from_numpy(build_vocabulary(plans, commands, seed=0, kind=kind))
+        return tuple(int(target_modes(anchors, plan, torch.tensor([1]))[0, 0]) for plan in (standing, driving_off))
+
+    assert labels("kmeans")[0] == labels("kmeans")[1]
+    stand_mode, launch_mode = labels("standstill")
+    assert stand_mode == 6 != launch_mode  # the straight command's first mode stands still
+    anchors = build_vocabulary(plans, commands, seed=0, kind="standstill")
+    np.testing.assert_array_equal(anchors[::6], 0.0)
+    assert (np.linalg.norm(anchors[7:12, -1, :2], axis=-1) >= STANDSTILL_M).all()
+    with pytest.raises(ValueError, match="expected one of kmeans, standstill"):
+        build_vocabulary(plans, commands, kind="stop")
 
 
 def test_oversample_repeats_the_named_scenarios_shards():
@@ -218,6 +242,23 @@ def test_bad_loss_values_are_user_errors_naming_the_field(tmp_path, loss, messag
         train_teacher(tmp_path / "bad.yaml", tmp_path / "run")
 
 
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"vocabulary": "stop"}, "'stop' is not one of init, kmeans, standstill"),
+        ({"vocabulary": "init"}, "'init' needs an 'init' weights file"),
+    ],
+)
+def test_bad_vocabulary_is_a_user_error_before_any_work(tmp_path, fields, message):
+    from agents.distilldrive.train import train_teacher
+
+    config = {"data": [], "output": str(tmp_path / "t.safetensors"), "epochs": 1, "batch_size": 8, "seed": 0}
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(config | fields))
+    with pytest.raises(UserError, match=f"field 'vocabulary': {message}"):
+        train_teacher(tmp_path / "bad.yaml", tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+
+
 def test_weights_load_without_pickle_and_bad_files_are_user_errors(tmp_path):
     from agents.distilldrive.train import save_weights
 
@@ -296,6 +337,13 @@ def test_collect_train_run_pipeline(tmp_path, monkeypatch):
     assert torch.equal(before["planner.anchors"], after["planner.anchors"])
     assert all(torch.allclose(before[name], after[name], atol=1e-6) for name in before)
     assert not all(torch.equal(before[name], after[name]) for name in before)
+    # or it keeps the weights and takes a standstill vocabulary built from its own data
+    (tmp_path / "standstill.yaml").write_text(yaml.safe_dump(config | finetune | {"vocabulary": "standstill"}))
+    load_trainer("teacher")(tmp_path / "standstill.yaml", None)
+    rebuilt = load_weights(tmp_path / "finetuned.safetensors")[0]
+    assert torch.equal(rebuilt["planner.anchors"][::6], torch.zeros(3, 8, 3))
+    assert not torch.equal(rebuilt["planner.anchors"], before["planner.anchors"])
+    assert all(torch.allclose(before[name], rebuilt[name], atol=1e-6) for name in before if name != "planner.anchors")
     (tmp_path / "wider.yaml").write_text(yaml.safe_dump(config | {"init": config["output"], "model": {"dim": 32}}))
     with pytest.raises(UserError, match="not a teacher with this config's 'model' section"):
         load_trainer("teacher")(tmp_path / "wider.yaml", None)

@@ -24,7 +24,7 @@ from agents.distilldrive.agent import load_model
 from agents.distilldrive.data import FrameDataset, oversample, split_roots
 from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss, plan_brakes, plan_launches
 from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
-from agents.distilldrive.vocab import build_vocabulary, command_modes
+from agents.distilldrive.vocab import VOCABULARIES, build_vocabulary, command_modes
 from simbench.errors import UserError, make_folder
 from simbench.geometry import box_corners, boxes_overlap
 from simbench.observe.structured import STATUS_SPEED
@@ -128,6 +128,7 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
     config = load_config(config_path)
     model_cfg = _dataclass_from(TeacherConfig, config.get("model", {}), str(config_path), "model")
     loss_cfg = _dataclass_from(LossConfig, config.get("loss", {}), str(config_path), "loss")
+    vocabulary = _vocabulary_kind(config, str(config_path))
     run_dir = _output_folders(config, config_path, out, "runs/teacher")
     generator = seed_everything(int(config["seed"]))
     torch.set_num_threads(int(config.get("threads", 2)))
@@ -142,13 +143,21 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
     print(f"train {len(train_set)} frames ({len(train_paths)} episodes), val {len(val_set)} frames")
 
     # -- model and optimiser ----------------------------------------------------------------------
-    if "init" in config:  # fine-tune an earlier round: its weights and its vocabulary
-        model = _warm_start(REPO / config["init"], model_cfg, str(config_path))
-    else:
-        anchors = build_vocabulary(
-            train_set.tensors["expert_plan"].numpy(), train_set.tensors["command"].numpy(), int(config["seed"])
+    if vocabulary != "init":
+        anchors = torch.from_numpy(
+            build_vocabulary(
+                train_set.tensors["expert_plan"].numpy(),
+                train_set.tensors["command"].numpy(),
+                int(config["seed"]),
+                vocabulary,
+            )
         )
-        model = Teacher(model_cfg, torch.from_numpy(anchors))
+    if "init" in config:  # fine-tune an earlier round: its weights and (by default) its vocabulary
+        model = _warm_start(REPO / config["init"], model_cfg, str(config_path))
+        if vocabulary != "init":
+            model.planner.anchors.copy_(anchors)
+    else:
+        model = Teacher(model_cfg, anchors)
     qnets = StatusQNetworks() if loss_cfg.rl_weight > 0 else None
     params = list(model.parameters()) + (list(qnets.parameters()) if qnets else [])
     optimizer = torch.optim.AdamW(params, lr=float(config.get("lr", 1e-3)), weight_decay=1e-4)
@@ -204,6 +213,17 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
         model, output, metadata | {"epoch": int(config["epochs"]) - 1, "train_time_s": time.perf_counter() - started}
     )
     print(f"wrote {output} after {time.perf_counter() - started:.0f} s; log {log_path}")
+
+
+def _vocabulary_kind(config: dict[str, Any], source: str) -> str:
+    """The config's `vocabulary`: `init` (the init weights' anchors; the default with `init`) or how to
+    build one from the training split (`kmeans`, the default without `init`, or `standstill`)."""
+    kind = config.get("vocabulary", "init" if "init" in config else "kmeans")
+    if kind not in ("init", *VOCABULARIES):
+        raise UserError(f"{source}: field 'vocabulary': {kind!r} is not one of init, {', '.join(VOCABULARIES)}")
+    if kind == "init" and "init" not in config:
+        raise UserError(f"{source}: field 'vocabulary': 'init' needs an 'init' weights file to take it from")
+    return kind
 
 
 def _warm_start(path: Path, model_cfg: TeacherConfig, source: str) -> Teacher:

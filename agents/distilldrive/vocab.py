@@ -6,6 +6,8 @@ import numpy as np
 
 MODES_PER_COMMAND = 6
 N_COMMANDS = 3
+STANDSTILL_M = 1.0  # a plan whose last pose is nearer than this stands still
+VOCABULARIES = ("kmeans", "standstill")
 
 
 def kmeans(points: np.ndarray, k: int, seed: int, iterations: int = 50) -> np.ndarray:
@@ -24,16 +26,31 @@ def kmeans(points: np.ndarray, k: int, seed: int, iterations: int = 50) -> np.nd
     return centres
 
 
-def build_vocabulary(plans: np.ndarray, commands: np.ndarray, seed: int = 0) -> np.ndarray:
+def build_vocabulary(plans: np.ndarray, commands: np.ndarray, seed: int = 0, kind: str = "kmeans") -> np.ndarray:
     """Anchors [3 * 6, 8, 3] (x, y, heading), grouped by command; a command with too few samples
-    borrows the trajectories of all commands."""
+    borrows the trajectories of all commands.
+
+    ``kmeans``: 6 k-means centres of each command's plans. ``standstill``: a standstill anchor (every
+    pose at the origin) and 5 k-means centres of the plans that move. Plain k-means spends a command's
+    modes on the fast plans and puts standing and driving off from standing into one slow mode, whose
+    L1-fitted offsets then give the frequent answer (stand) to both; with its own standstill anchor,
+    driving off becomes a choice between modes."""
+    if kind not in VOCABULARIES:
+        raise ValueError(f"vocabulary {kind!r}: expected one of {', '.join(VOCABULARIES)}")
+    standstill = kind == "standstill"
     xy = plans[..., :2].reshape(len(plans), -1)
+    moving = np.linalg.norm(plans[:, -1, :2], axis=-1) >= STANDSTILL_M
+    if standstill and moving.any():
+        xy, commands = xy[moving], commands[moving]
+    n_centres = MODES_PER_COMMAND - standstill
     anchors = []
     for command in range(N_COMMANDS):
         subset = xy[commands == command]
-        if len(subset) < MODES_PER_COMMAND * 3:
+        if len(subset) < n_centres * 3:
             subset = xy
-        centres = kmeans(subset, MODES_PER_COMMAND, seed + command).reshape(MODES_PER_COMMAND, -1, 2)
+        centres = kmeans(subset, n_centres, seed + command).reshape(n_centres, -1, 2)
+        if standstill:
+            centres = np.concatenate([np.zeros_like(centres[:1]), centres])
         anchors.append(np.concatenate([centres, _headings(centres)[..., None]], -1))
     return np.concatenate(anchors).astype(np.float32)
 
