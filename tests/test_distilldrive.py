@@ -106,14 +106,15 @@ def test_standstill_vocabulary_gives_standing_and_driving_off_their_own_modes():
     commands = np.ones(len(plans), np.int64)
     standing, driving_off = torch.zeros(1, 8, 3), torch.from_numpy(launch[None]).float()
 
-    def labels(kind: str) -> tuple[int, int]:
-        anchors = torch.from_numpy(build_vocabulary(plans, commands, seed=0, kind=kind))
+    def labels(anchors: np.ndarray) -> tuple[int, ...]:
+        anchors = torch.from_numpy(anchors)
         return tuple(int(target_modes(anchors, plan, torch.tensor([1]))[0, 0]) for plan in (standing, driving_off))
 
-    assert labels("kmeans")[0] == labels("kmeans")[1]
-    stand_mode, launch_mode = labels("standstill")
-    assert stand_mode == 6 != launch_mode  # the straight command's first mode stands still
+    stand_mode, launch_mode = labels(build_vocabulary(plans, commands, seed=0, kind="kmeans"))
+    assert stand_mode == launch_mode
     anchors = build_vocabulary(plans, commands, seed=0, kind="standstill")
+    stand_mode, launch_mode = labels(anchors)
+    assert stand_mode == 6 != launch_mode  # the straight command's first mode stands still
     np.testing.assert_array_equal(anchors[::6], 0.0)
     assert (np.linalg.norm(anchors[7:12, -1, :2], axis=-1) >= STANDSTILL_M).all()
     with pytest.raises(ValueError, match="expected one of kmeans, standstill"):
