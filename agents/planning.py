@@ -20,7 +20,7 @@ from simbench.geometry import (
     to_local,
     wrap_angle,
 )
-from simbench.world import LaneType, Signal, World
+from simbench.world import STOP_SIGNALS, LaneType, World
 
 PATH_SPACING = 1.0  # metres between path points
 LATERAL_SETTLE_S = 4.0  # horizon over which the lateral offset is blended out
@@ -157,7 +157,7 @@ def lane_path(world: World, lane: int, length_ahead: float = 160.0) -> LanePath:
 
 def _stop_station(world: World, chain: list[int], points: np.ndarray) -> float:
     for lane in chain:
-        if world.signals[lane] in (Signal.RED, Signal.YELLOW):
+        if world.signals[lane] in STOP_SIGNALS:
             end = world.lanes.centerlines[lane][-1]
             return float(project_on_polyline(end[None], points)[0][0])
     return np.inf

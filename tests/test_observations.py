@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -11,7 +13,7 @@ from simbench.geometry import to_local
 from simbench.observe.bev import CHANNELS, BevRenderer
 from simbench.observe.structured import STATUS_SPEED, StructuredObserver
 from simbench.scenario import load_scenario
-from simbench.world import World
+from simbench.world import Signal, World
 
 N_STEPS = 5  # after reset: 6 Worlds, 0.5 s
 
@@ -225,7 +227,31 @@ def test_bev_history_channels(history, bev) -> None:
     assert bev[CHANNELS.index("agents_t-1")].any()
     assert not bev[CHANNELS.index("agents_t-2")].any()
     assert not bev[CHANNELS.index("agents_t-3")].any()
-    assert not bev[CHANNELS.index("red_signals")].any()  # the highway has no signals
+    assert not bev[CHANNELS.index("stop_signals")].any()  # the highway has no signals
+
+
+@pytest.fixture(scope="module")
+def at_stop_line() -> World:
+    """The ego of sumo-intersection 27 m before its signalled stop line (it departs 102 m before it at 10 m/s)."""
+    backend = make_backend(load_scenario("sumo-intersection"))
+    try:
+        world = backend.reset(0)
+        for _ in range(75):
+            world = backend.step(Control(0.0, 0.0))
+    finally:
+        backend.close()
+    return world
+
+
+@pytest.mark.parametrize(("signal", "stops"), [(Signal.GREEN, False), (Signal.YELLOW, True), (Signal.RED, True)])
+def test_learners_see_every_light_the_expert_stops_for(at_stop_line: World, signal: Signal, stops: bool) -> None:
+    # The expert stops for red and yellow; a learner shown only red would see it brake at yellow for no reason.
+    signalled = at_stop_line.signals != Signal.NONE
+    lit = dataclasses.replace(at_stop_line, signals=np.where(signalled, signal, Signal.NONE).astype(np.int8))
+    lanes = StructuredObserver()([lit], 10.0).lanes
+    assert lanes[..., 7].any() == stops
+    assert ((lanes[..., 7] == 0) | (lanes[..., 7] == 1)).all()
+    assert BevRenderer()([lit], 10.0)[CHANNELS.index("stop_signals")].any() == stops
 
 
 def test_bev_deterministic(bev) -> None:

@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 
 from simbench.geometry import to_local
-from simbench.world import Signal, World
+from simbench.world import STOP_SIGNALS, World
 
 CHANNELS = (
     "drivable",
@@ -25,7 +25,7 @@ CHANNELS = (
     "agents_t-2",
     "agents_t-3",
     "ego_history",
-    "red_signals",
+    "stop_signals",
 )
 STATIC = 3  # the first three channels come from the map image
 
@@ -107,9 +107,9 @@ class BevRenderer:
                 self._fill(raster[3 + k], corners, ego)
             ego_boxes.append(frame.ego.corners())
         self._fill(raster[7], np.array(ego_boxes), ego)
-        red = np.nonzero(world.signals == Signal.RED)[0]
-        if len(red):
-            stop_lines = [world.lanes.centerlines[i][-2:] for i in red]
+        stopping = np.nonzero(np.isin(world.signals, STOP_SIGNALS))[0]
+        if len(stopping):
+            stop_lines = [world.lanes.centerlines[i][-2:] for i in stopping]
             pixels = [
                 np.round(self.to_pixels(to_local(line, ego.xy, ego.heading))).astype(np.int32) for line in stop_lines
             ]

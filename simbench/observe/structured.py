@@ -2,7 +2,8 @@
 
 Agents  [N_A, T, 9]: x, y, cos(dh), sin(dh), vx, vy, length, width, valid - positions,
                      headings and velocities relative to the ego's current pose.
-Lanes   [N_L, N_P, 8]: x, y, cos, sin (direction), width, speed limit / 30, on-route, red signal.
+Lanes   [N_L, N_P, 8]: x, y, cos, sin (direction), width, speed limit / 30, on-route, stop signal
+                     (red or yellow: `simbench.world.STOP_SIGNALS`).
 Ego     [T, 6]: the ego's own past poses x, y, cos, sin, speed, valid in its current frame.
 Lanes are cut into fixed-length chunks once per episode; each frame takes the N_L
 chunks nearest the ego, so the cost does not grow with the map.
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from simbench.geometry import resample_polyline, to_local
-from simbench.world import Signal, World
+from simbench.world import STOP_SIGNALS, World
 
 AGENT_FEATURES = 9
 LANE_FEATURES = 8
@@ -193,7 +194,7 @@ class StructuredObserver:
         if n:
             local = to_local(chunks.points[order], ego.xy, ego.heading)
             heading = chunks.heading[order] - ego.heading
-            red = (world.signals[chunks.lane[order]] == Signal.RED).astype(np.float32)
+            stop = np.isin(world.signals[chunks.lane[order]], STOP_SIGNALS).astype(np.float32)
             static = np.broadcast_to(chunks.static[order], (n, cfg.lane_points, 3))
             out[:n] = np.concatenate(
                 [
@@ -201,7 +202,7 @@ class StructuredObserver:
                     np.cos(heading)[..., None],
                     np.sin(heading)[..., None],
                     static,
-                    np.broadcast_to(red[:, None, None], (n, cfg.lane_points, 1)),
+                    np.broadcast_to(stop[:, None, None], (n, cfg.lane_points, 1)),
                 ],
                 axis=-1,
             )
