@@ -38,9 +38,8 @@ class Signal(IntEnum):
     RED = 2
 
 
-# What a driver stops for: red, and yellow (stop unless too close to stop safely). The expert (agents/planning.py)
-# and the learners' observations (structured lanes, BEV) read this one set, so a learner sees every light the
-# expert brakes for.
+# The lights the expert (agents/planning.py) stops for. The learners' observations (structured lanes, BEV) read
+# this one set, so a learner sees every light the expert brakes for.
 STOP_SIGNALS = (Signal.RED, Signal.YELLOW)
 
 
