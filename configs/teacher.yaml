@@ -1,18 +1,17 @@
-# DistillDrive teacher (privileged, structured input) after fourteen DAgger rounds, the shipped `teacher`. Train: simbench train teacher -c configs/teacher.yaml
-# Fine-tunes round 13 (its weights and vocabulary) for 2 epochs at a lower learning rate on all the data so far,
-# with the crossings' and the roundabout's shards repeated and the braking frames weighted 4 times, as in round 13.
-# New in round 14: the observations mark yellow lights as well as red ones (commit 472038e; the expert stops for
-# both), and every folder's sumo-intersection shards were collected with that code, each by its round's driver.
-# The data of rounds 0-13: configs/teacher-dagger13.yaml. DAgger round 14, driven by the round-13 teacher
-# (configs/teacher-dagger13.yaml), and 80 more crossing episodes by the same driver:
-#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger13.safetensors simbench collect -s highway -s merge \
+# DistillDrive teacher (privileged, structured input) after fifteen DAgger rounds, the shipped `teacher`. Train: simbench train teacher -c configs/teacher.yaml
+# Fine-tunes round 14 (its weights and vocabulary) for 2 epochs at a lower learning rate on all the data so far,
+# with the crossings' and the roundabout's shards repeated and the braking frames weighted 4 times, as in round 14.
+# The data of rounds 0-14: configs/teacher-dagger14.yaml (every folder's sumo-intersection shards show yellow
+# lights). DAgger round 15, driven by the round-14 teacher (configs/teacher-dagger14.yaml), and 80 more crossing
+# episodes by the same driver:
+#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger14.safetensors simbench collect -s highway -s merge \
 #         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
-#         --episodes 40 --seed 560 --driver teacher --workers 2 --out data/v2-dagger14
-#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger13.safetensors simbench collect -s intersection \
-#         -s sumo-intersection --episodes 80 --seed 600 --driver teacher --workers 2 --out data/v2-dagger14-crossings
-data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5, data/v2-dagger6, data/v2-dagger7, data/v2-dagger8, data/v2-dagger9, data/v2-dagger10, data/v2-dagger11, data/v2-dagger12, data/v2-dagger13, data/v2-dagger14, data/v2-dagger14-crossings]   # each folder split on its own
+#         --episodes 40 --seed 680 --driver teacher --workers 2 --out data/v2-dagger15
+#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger14.safetensors simbench collect -s intersection \
+#         -s sumo-intersection --episodes 80 --seed 720 --driver teacher --workers 2 --out data/v2-dagger15-crossings
+data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5, data/v2-dagger6, data/v2-dagger7, data/v2-dagger8, data/v2-dagger9, data/v2-dagger10, data/v2-dagger11, data/v2-dagger12, data/v2-dagger13, data/v2-dagger14, data/v2-dagger14-crossings, data/v2-dagger15, data/v2-dagger15-crossings]   # each folder split on its own
 oversample: {intersection: 3, sumo-intersection: 2, roundabout: 2}   # training shards of these scenarios repeated
-init: agents/weights/teacher-dagger13.safetensors   # relative to the repository root
+init: agents/weights/teacher-dagger14.safetensors   # relative to the repository root
 output: agents/weights/teacher.safetensors
 run_dir: runs/teacher
 seed: 0
