@@ -260,6 +260,38 @@ def test_bad_vocabulary_is_a_user_error_before_any_work(tmp_path, fields, messag
     assert not (tmp_path / "run").exists()
 
 
+def test_past_motion_dropout_hides_only_the_past_and_the_decoder_ignores_it():
+    from agents.distilldrive.train import drop_past_motion
+
+    history = synthetic_batch(64)["ego_history"]
+    history[..., -1] = 1.0  # every frame valid
+    assert drop_past_motion(history, 0.0, torch.Generator().manual_seed(0)) is history
+    dropped = drop_past_motion(history, 0.5, torch.Generator().manual_seed(0))
+    hidden = (dropped[:, :-1] == 0).all(dim=(1, 2))
+    assert 16 < hidden.sum() < 48  # about half of the 64 frames
+    assert torch.equal(dropped[~hidden], history[~hidden])
+    assert torch.equal(dropped[:, -1], history[:, -1])  # the current frame always stays
+    # hidden frames are padding: what they held no longer reaches the plan
+    model = make_teacher().eval()
+    batch = synthetic_batch(64) | {"ego_history": dropped}
+    moved = dropped.clone()
+    moved[hidden, :-1, :5] = 7.0
+    with torch.no_grad():
+        a, b = model(batch)["trajectories"], model(batch | {"ego_history": moved})["trajectories"]
+    assert torch.allclose(a, b, atol=1e-5)
+
+
+@pytest.mark.parametrize("share", [1.0, -0.1, "half"])
+def test_bad_history_dropout_is_a_user_error_before_any_work(tmp_path, share):
+    from agents.distilldrive.train import train_teacher
+
+    config = {"data": [], "output": str(tmp_path / "t.safetensors"), "epochs": 1, "batch_size": 8, "seed": 0}
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(config | {"history_dropout": share}))
+    with pytest.raises(UserError, match=r"field 'history_dropout': expected a number in \[0, 1\)"):
+        train_teacher(tmp_path / "bad.yaml", tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+
+
 def test_weights_load_without_pickle_and_bad_files_are_user_errors(tmp_path):
     from agents.distilldrive.train import save_weights
 

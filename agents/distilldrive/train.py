@@ -25,7 +25,7 @@ from agents.distilldrive.data import FrameDataset, oversample, split_roots
 from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss, plan_brakes, plan_launches
 from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
 from agents.distilldrive.vocab import VOCABULARIES, build_vocabulary, command_modes
-from simbench.errors import UserError, make_folder
+from simbench.errors import UserError, is_number, make_folder
 from simbench.geometry import box_corners, boxes_overlap
 from simbench.observe.structured import STATUS_SPEED
 
@@ -129,6 +129,7 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
     model_cfg = _dataclass_from(TeacherConfig, config.get("model", {}), str(config_path), "model")
     loss_cfg = _dataclass_from(LossConfig, config.get("loss", {}), str(config_path), "loss")
     vocabulary = _vocabulary_kind(config, str(config_path))
+    history_dropout = _history_dropout(config, str(config_path))
     run_dir = _output_folders(config, config_path, out, "runs/teacher")
     generator = seed_everything(int(config["seed"]))
     torch.set_num_threads(int(config.get("threads", 2)))
@@ -180,6 +181,7 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
             model.train()
             sums: dict[str, float] = {}
             for batch in _loader(train_set, int(config["batch_size"]), True, generator):
+                batch["ego_history"] = drop_past_motion(batch["ego_history"], history_dropout, generator)
                 out = model(batch)
                 loss, best, terms = imitation_loss(out, batch, model.planner.anchors, loss_cfg)
                 if qnets is not None:
@@ -224,6 +226,26 @@ def _vocabulary_kind(config: dict[str, Any], source: str) -> str:
     if kind == "init" and "init" not in config:
         raise UserError(f"{source}: field 'vocabulary': 'init' needs an 'init' weights file to take it from")
     return kind
+
+
+def _history_dropout(config: dict[str, Any], source: str) -> float:
+    """The config's `history_dropout`: the share of training frames whose past ego frames are hidden (0 = none)."""
+    share = config.get("history_dropout", 0.0)
+    if not is_number(share) or not 0 <= share < 1:
+        raise UserError(f"{source}: field 'history_dropout': expected a number in [0, 1), got {share!r}")
+    return float(share)
+
+
+def drop_past_motion(history: torch.Tensor, share: float, generator: torch.Generator) -> torch.Tensor:
+    """ChauffeurNet's past-motion dropout: in `share` of the frames only the current ego frame is left (the
+    past ones are zeroed, valid flag included, so the decoder treats them as padding). A planner that sees
+    its own past can copy it, standing on because it stood, instead of reading the scene."""
+    if share == 0:  # draws nothing, so the recipes without it shuffle as before
+        return history
+    hidden = torch.rand(history.shape[0], generator=generator) < share
+    history = history.clone()
+    history[hidden, :-1] = 0.0
+    return history
 
 
 def _warm_start(path: Path, model_cfg: TeacherConfig, source: str) -> Teacher:
