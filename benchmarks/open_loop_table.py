@@ -17,6 +17,7 @@ from agents.distilldrive.train import open_loop_metrics, select_modes
 
 TEACHERS = (
     "teacher",
+    "teacher-dagger15",
     "teacher-dagger14",
     "teacher-dagger13",
     "teacher-dagger12",
