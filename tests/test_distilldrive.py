@@ -246,16 +246,19 @@ def test_bad_loss_values_are_user_errors_naming_the_field(tmp_path, loss, messag
 @pytest.mark.parametrize(
     ("fields", "message"),
     [
-        ({"vocabulary": "stop"}, "'stop' is not one of init, kmeans, standstill"),
-        ({"vocabulary": "init"}, "'init' needs an 'init' weights file"),
+        ({"vocabulary": "stop"}, "field 'vocabulary': 'stop' is not one of init, kmeans, standstill"),
+        ({"vocabulary": "init"}, "field 'vocabulary': 'init' needs an 'init' weights file"),
+        ({"history_dropout": 1.0}, r"field 'history_dropout': expected a number in \[0, 1\)"),
+        ({"history_dropout": -0.1}, r"field 'history_dropout': expected a number in \[0, 1\)"),
+        ({"history_dropout": "half"}, r"field 'history_dropout': expected a number in \[0, 1\)"),
     ],
 )
-def test_bad_vocabulary_is_a_user_error_before_any_work(tmp_path, fields, message):
+def test_bad_top_level_fields_are_user_errors_before_any_work(tmp_path, fields, message):
     from agents.distilldrive.train import train_teacher
 
     config = {"data": [], "output": str(tmp_path / "t.safetensors"), "epochs": 1, "batch_size": 8, "seed": 0}
     (tmp_path / "bad.yaml").write_text(yaml.safe_dump(config | fields))
-    with pytest.raises(UserError, match=f"field 'vocabulary': {message}"):
+    with pytest.raises(UserError, match=message):
         train_teacher(tmp_path / "bad.yaml", tmp_path / "run")
     assert not (tmp_path / "run").exists()
 
@@ -279,17 +282,6 @@ def test_past_motion_dropout_hides_only_the_past_and_the_decoder_ignores_it():
     with torch.no_grad():
         a, b = model(batch)["trajectories"], model(batch | {"ego_history": moved})["trajectories"]
     assert torch.allclose(a, b, atol=1e-5)
-
-
-@pytest.mark.parametrize("share", [1.0, -0.1, "half"])
-def test_bad_history_dropout_is_a_user_error_before_any_work(tmp_path, share):
-    from agents.distilldrive.train import train_teacher
-
-    config = {"data": [], "output": str(tmp_path / "t.safetensors"), "epochs": 1, "batch_size": 8, "seed": 0}
-    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(config | {"history_dropout": share}))
-    with pytest.raises(UserError, match=r"field 'history_dropout': expected a number in \[0, 1\)"):
-        train_teacher(tmp_path / "bad.yaml", tmp_path / "run")
-    assert not (tmp_path / "run").exists()
 
 
 def test_weights_load_without_pickle_and_bad_files_are_user_errors(tmp_path):
