@@ -132,6 +132,9 @@ def run(
     for record in failed:
         console.print(f"[yellow]failed[/] {record['scenario']} seed {record['seed']}: {record['failure']}")
     console.print(f"results appended to {out}")
+    if records and len(failed) == len(records):
+        console.print("[red]every episode failed[/]: see the reasons above")
+        raise typer.Exit(code=1)
 
 
 def _print_table(rows: list[dict], console) -> None:
@@ -143,7 +146,21 @@ def _print_table(rows: list[dict], console) -> None:
     for column in columns:
         table.add_column(column, justify="left" if column in ("agent", "scenario") else "right")
     for row in rows:
-        table.add_row(*[f"{row[c]:.3f}" if isinstance(row[c], float) else str(row[c]) for c in columns])
+        table.add_row(
+            *[f"{row[c]:.3f}" if isinstance(row[c], float) else "-" if row[c] is None else str(row[c]) for c in columns]
+        )
+    console.print(table)
+
+
+def _print_paired(rows: list[dict], first: str, second: str, console) -> None:
+    from rich.table import Table
+
+    table = Table(title=f"paired by seed: PDMS of {first} - {second} (95% bootstrap interval)")
+    for column in ("scenario", "seeds", "difference", "95% interval"):
+        table.add_column(column, justify="left" if column == "scenario" else "right")
+    for row in rows:
+        interval = f"[{row['low']:+.3f}, {row['high']:+.3f}]"
+        table.add_row(row["scenario"], str(row["seeds"]), f"{row['difference']:+.3f}", interval)
     console.print(table)
 
 
@@ -155,20 +172,29 @@ def leaderboard(
         None, "--plot", help="Write a figure here (e.g. leaderboard.png): PDMS with 95% bootstrap CIs, sub-metrics."
     ),
     markdown: Path | None = typer.Option(None, "--markdown", help="Write the leaderboard as a Markdown table."),
+    paired: tuple[str, str] | None = typer.Option(
+        None, "--paired", help="Two agents A B: print the per-seed difference A - B of PDMS with its 95% interval."
+    ),
 ) -> None:
-    """Aggregate results into one row per agent x scenario, plus a mean row per agent."""
+    """Aggregate results into one row per agent x scenario, plus a mean row per agent.
+
+    The CSV ends with 95% percentile-bootstrap intervals of PDMS and of the at-fault rate."""
     from rich.console import Console
 
-    from simbench.leaderboard import build_leaderboard, read_results, write_csv, write_markdown
+    from simbench.leaderboard import build_leaderboard, paired_difference, read_results, write_csv, write_markdown
 
+    console = Console(width=None if sys.stdout.isatty() else 160)
     try:
         records = read_results(results)
+        differences = paired_difference(records, *paired) if paired else None
     except UserError as error:
         _fail(str(error))
     rows = build_leaderboard(records)
     if not rows:
         _fail("no episode records in the given files")
-    _print_table(rows, Console(width=None if sys.stdout.isatty() else 160))
+    _print_table(rows, console)
+    if differences:
+        _print_paired(differences, *paired, console)
     if csv:
         write_csv(rows, csv)
         typer.echo(f"wrote {csv}")

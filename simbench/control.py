@@ -11,6 +11,7 @@ from simbench.world import EgoState
 
 PLAN_STEPS = 8
 PLAN_DT = 0.5  # seconds between plan poses: 8 x 0.5 s = a 4 s horizon
+SPEED_GAIN = 1.0  # 1/s: how fast the tracker closes a gap to the plan's speed
 
 
 @dataclass(frozen=True)
@@ -86,10 +87,14 @@ def bicycle_step(ego: EgoState, control: Control, dt: float, limits: VehicleLimi
 class Tracker:
     """Turns the latest plan into (accel, steer) at every physics step.
 
-    Longitudinal: the speed the plan asks for half a second ahead, tracked with a
-    P-controller plus the plan's own acceleration, jerk-limited.  Lateral: pure
-    pursuit on the plan's path, with a speed-dependent look-ahead; past the end of a
-    plan shorter than that (creeping, stopping), along the plan's end heading.
+    Longitudinal: the plan's own acceleration (feed-forward) plus a P-correction toward the
+    plan's own speed *now*, jerk-limited.  The speed profile starts at the ego's speed at
+    planning time, so a plan that brakes at -3 m/s^2 is executed at -3 m/s^2: correcting
+    toward a speed further ahead would add the plan's acceleration a second time.  The
+    emergency branch (a steeper jerk limit) opens when the plan itself brakes harder than
+    ``emergency_decel``, not when the correction does.  Lateral: pure pursuit on the plan's
+    path, with a speed-dependent look-ahead; past the end of a plan shorter than that
+    (creeping, stopping), along the plan's end heading.
     """
 
     def __init__(self, dt: float, limits: VehicleLimits = VehicleLimits()) -> None:
@@ -97,6 +102,7 @@ class Tracker:
         self.limits = limits
         self._path: np.ndarray | None = None
         self._times: np.ndarray | None = None
+        self._speeds: np.ndarray | None = None
         self._stations: np.ndarray | None = None
         self._end_direction = np.array([1.0, 0.0])
         self._t0 = 0.0
@@ -108,30 +114,34 @@ class Tracker:
         self._path = path
         end_heading = ego.heading + plan.poses[-1, 2]
         self._end_direction = np.array([np.cos(end_heading), np.sin(end_heading)])
-        self._times = np.arange(PLAN_STEPS + 1) * PLAN_DT
         self._stations = polyline_arclength(path)
+        # Speed profile: the ego's speed at planning time, then each segment's mean speed at its middle.
+        self._times = np.concatenate([[0.0], (np.arange(PLAN_STEPS) + 0.5) * PLAN_DT])
+        self._speeds = np.concatenate([[ego.speed], np.diff(self._stations) / PLAN_DT])
         self._t0 = t
 
     def reset(self) -> None:
         self._path = None
         self._last_accel = 0.0
 
-    def _speed_at(self, tau: np.ndarray) -> np.ndarray:
-        """Speed profile implied by the plan's stations, at times tau after planning."""
-        seg_speed = np.diff(self._stations) / PLAN_DT
-        mids = self._times[:-1] + 0.5 * PLAN_DT
-        return np.interp(tau, mids, seg_speed)
+    def _speed_at(self, tau: float) -> float:
+        """The plan's speed at tau seconds after planning."""
+        return float(np.interp(tau, self._times, self._speeds))
+
+    def _accel_at(self, tau: float) -> float:
+        """The plan's acceleration at tau: the slope of the speed profile there."""
+        index = int(np.clip(np.searchsorted(self._times, tau, side="right") - 1, 0, len(self._times) - 2))
+        return float((self._speeds[index + 1] - self._speeds[index]) / (self._times[index + 1] - self._times[index]))
 
     def control(self, ego: EgoState, t: float) -> Control:
         if self._path is None:
             return Control(0.0, 0.0)
         tau = t - self._t0
-        target_speed = float(self._speed_at(np.array([tau + 0.5]))[0])
-        plan_accel = float((self._speed_at(np.array([tau + 0.75])) - self._speed_at(np.array([tau + 0.25])))[0] / 0.5)
-        accel = plan_accel + 1.0 * (target_speed - ego.speed)
-        if target_speed < 0.3 and ego.speed < 0.5:
+        plan_speed, plan_accel = self._speed_at(tau), self._accel_at(tau)
+        accel = plan_accel + SPEED_GAIN * (plan_speed - ego.speed)
+        if self._speed_at(tau + PLAN_DT) < 0.3 and ego.speed < 0.5:
             accel = min(accel, -ego.speed / self.dt)  # come to a clean stop
-        jerk = self.limits.emergency_jerk if accel < -self.limits.emergency_decel else self.limits.max_jerk
+        jerk = self.limits.emergency_jerk if plan_accel < -self.limits.emergency_decel else self.limits.max_jerk
         max_change = jerk * self.dt
         accel = float(np.clip(accel, self._last_accel - max_change, self._last_accel + max_change))
         accel = float(np.clip(accel, -self.limits.max_decel, self.limits.max_accel))

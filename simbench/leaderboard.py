@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from simbench.errors import UserError
+from simbench.stats import mean_interval, stratified_interval
 
 COLUMNS = [
     "agent",
@@ -28,6 +29,25 @@ COLUMNS = [
     "at_fault_rate",
 ]
 EXTRA_COLUMNS = ["tlc", "progress_m", "mean_speed", "latency_ms"]
+# NAVSIM v2's extended terms and the 95% bootstrap intervals, after the columns older files already had.
+INTERVAL_COLUMNS = ["ec", "lane_keeping", "epdms", "pdms_ci_low", "pdms_ci_high", "at_fault_ci_low", "at_fault_ci_high"]
+CSV_COLUMNS = COLUMNS + EXTRA_COLUMNS + INTERVAL_COLUMNS
+# Means over the episodes that ran (a failed episode has no sub-metrics; `failures` counts it).
+RAN_METRICS = [
+    "nc",
+    "dac",
+    "ttc",
+    "comfort",
+    "ep",
+    "tlc",
+    "ec",
+    "lane_keeping",
+    "progress_m",
+    "mean_speed",
+    "latency_ms",
+]
+# Means over every episode, a failed one counting as 0.
+SCORES = ["pdms", "epdms"]
 
 
 def read_results(paths: Iterable[str | Path]) -> list[dict[str, Any]]:
@@ -85,8 +105,21 @@ def repair_results(path: str | Path) -> list[dict[str, Any]]:
     return read_results([path])
 
 
-def _mean(values: list[float]) -> float:
-    return sum(values) / len(values) if values else 0.0
+def _mean(values: list[float]) -> float | None:
+    return sum(values) / len(values) if values else None
+
+
+def _ran(record: dict[str, Any]) -> bool:
+    return not record.get("failure")
+
+
+def _metric(records: list[dict[str, Any]], key: str) -> list[float]:
+    """The key's values over the episodes that ran and recorded it."""
+    return [float(r[key]) for r in records if _ran(r) and r.get(key) is not None]
+
+
+def _at_fault(records: list[dict[str, Any]]) -> list[float]:
+    return [float(bool(r["at_fault_collision"])) for r in records if _ran(r)]
 
 
 def _row(agent: str, scenario: str, records: list[dict[str, Any]]) -> dict[str, Any]:
@@ -94,15 +127,32 @@ def _row(agent: str, scenario: str, records: list[dict[str, Any]]) -> dict[str, 
         "agent": agent,
         "scenario": scenario,
         "episodes": len(records),
-        "failures": sum(1 for r in records if r.get("failure")),
+        "failures": sum(1 for r in records if not _ran(r)),
     }
-    for key in ("nc", "dac", "ttc", "comfort", "ep", "pdms"):  # failed episodes count as 0 (their stored scores)
-        row[key] = _mean([float(r[key]) for r in records])
-    row["collision_rate"] = _mean([float(bool(r["any_collision"])) for r in records])
-    row["at_fault_rate"] = _mean([float(bool(r["at_fault_collision"])) for r in records])
-    for key in EXTRA_COLUMNS:
-        row[key] = _mean([float(r.get(key, 1.0 if key == "tlc" else 0.0) or 0.0) for r in records])
+    for key in RAN_METRICS:
+        row[key] = _mean(_metric(records, key))
+    for key in SCORES:
+        row[key] = _mean([float(r.get(key) or 0.0) for r in records])
+    row["collision_rate"] = _mean([float(bool(r["any_collision"])) for r in records if _ran(r)])
+    row["at_fault_rate"] = _mean(_at_fault(records))
+    row["pdms_ci_low"], row["pdms_ci_high"] = mean_interval([float(r["pdms"]) for r in records])
+    row["at_fault_ci_low"], row["at_fault_ci_high"] = mean_interval(_at_fault(records))
     return row
+
+
+def _mean_row(agent: str, groups: list[list[dict[str, Any]]], scenario_rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The mean of the per-scenario rows, so that each scenario weighs the same, with stratified intervals."""
+    mean: dict[str, Any] = {
+        "agent": agent,
+        "scenario": "mean",
+        "episodes": sum(r["episodes"] for r in scenario_rows),
+        "failures": sum(r["failures"] for r in scenario_rows),
+    }
+    for key in RAN_METRICS + SCORES + ["collision_rate", "at_fault_rate"]:
+        mean[key] = _mean([r[key] for r in scenario_rows if r[key] is not None])
+    mean["pdms_ci_low"], mean["pdms_ci_high"] = stratified_interval([[float(r["pdms"]) for r in g] for g in groups])
+    mean["at_fault_ci_low"], mean["at_fault_ci_high"] = stratified_interval([_at_fault(g) for g in groups])
+    return mean
 
 
 def build_leaderboard(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -111,27 +161,59 @@ def build_leaderboard(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
         groups[(record["agent"], record["scenario"])].append(record)
     rows = []
     for agent in sorted({a for a, _ in groups}):
-        scenario_rows = [_row(agent, s, groups[(agent, s)]) for a, s in sorted(groups) if a == agent]
+        keys = [(a, s) for a, s in sorted(groups) if a == agent]
+        scenario_rows = [_row(agent, s, groups[(a, s)]) for a, s in keys]
         rows.extend(scenario_rows)
-        if len(scenario_rows) > 1:  # the mean of the per-scenario scores, so each scenario weighs the same
-            mean = {
-                "agent": agent,
-                "scenario": "mean",
-                "episodes": sum(r["episodes"] for r in scenario_rows),
-                "failures": sum(r["failures"] for r in scenario_rows),
-            }
-            for key in COLUMNS[4:] + EXTRA_COLUMNS:
-                mean[key] = _mean([r[key] for r in scenario_rows])
-            rows.append(mean)
+        if len(scenario_rows) > 1:
+            rows.append(_mean_row(agent, [groups[key] for key in keys], scenario_rows))
     return rows
+
+
+def paired_difference(records: list[dict[str, Any]], first: str, second: str, key: str = "pdms") -> list[dict]:
+    """Per scenario, and over scenarios, the mean of first - second on the seeds both agents ran, with its
+    95% bootstrap interval: pairing by seed removes the seeds' own difficulty from the comparison."""
+    by_agent: dict[str, dict[str, dict[int, float]]] = {first: defaultdict(dict), second: defaultdict(dict)}
+    for record in records:
+        if record["agent"] in by_agent:
+            by_agent[record["agent"]][record["scenario"]][int(record["seed"])] = float(record.get(key) or 0.0)
+    for agent, scenarios in by_agent.items():
+        if not scenarios:
+            raise UserError(f"--paired: no episodes of agent '{agent}' in the given files")
+    rows, groups = [], []
+    for scenario in sorted(set(by_agent[first]) & set(by_agent[second])):
+        a, b = by_agent[first][scenario], by_agent[second][scenario]
+        seeds = sorted(set(a) & set(b))
+        if not seeds:
+            continue
+        differences = [a[seed] - b[seed] for seed in seeds]
+        groups.append(differences)
+        low, high = mean_interval(differences)
+        rows.append(
+            {"scenario": scenario, "seeds": len(seeds), "difference": _mean(differences), "low": low, "high": high}
+        )
+    if not rows:
+        raise UserError(f"--paired: agents '{first}' and '{second}' share no (scenario, seed)")
+    if len(rows) > 1:
+        low, high = stratified_interval(groups)
+        mean = _mean([r["difference"] for r in rows])
+        rows.append(
+            {"scenario": "mean", "seeds": sum(r["seeds"] for r in rows), "difference": mean, "low": low, "high": high}
+        )
+    return rows
+
+
+def _cell(value: Any, digits: int) -> str:
+    if value is None:
+        return ""
+    return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
 
 
 def write_csv(rows: list[dict[str, Any]], path: str | Path) -> None:
     with open(path, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=COLUMNS + EXTRA_COLUMNS)
+        writer = csv.DictWriter(handle, fieldnames=CSV_COLUMNS)
         writer.writeheader()
         for row in rows:
-            writer.writerow({k: (f"{v:.4f}" if isinstance(v, float) else v) for k, v in row.items()})
+            writer.writerow({k: _cell(row[k], 4) for k in CSV_COLUMNS})
 
 
 def write_markdown(rows: list[dict[str, Any]], path: str | Path) -> None:
@@ -139,6 +221,5 @@ def write_markdown(rows: list[dict[str, Any]], path: str | Path) -> None:
     columns = COLUMNS + ["tlc"]
     lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     for row in rows:
-        cells = [f"{row[c]:.3f}" if isinstance(row[c], float) else str(row[c]) for c in columns]
-        lines.append("| " + " | ".join(cells) + " |")
+        lines.append("| " + " | ".join(_cell(row[c], 3) or "-" for c in columns) + " |")
     Path(path).write_text("\n".join(lines) + "\n")

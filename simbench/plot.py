@@ -1,7 +1,6 @@
 """Leaderboard figure: PDMS per agent x scenario with 95% intervals, and the sub-metrics per agent.
 
-Intervals are percentile bootstraps of the mean over a cell's episodes (2000 resamples, fixed seed),
-which, unlike a normal approximation, stays inside [0, 1] for the 0 / 1 terms that PDMS is built from.
+Intervals are the leaderboard's percentile bootstraps of the mean over a cell's episodes (simbench.stats).
 matplotlib (Agg backend) is imported only here, when a plot is asked for.
 """
 
@@ -15,20 +14,9 @@ import numpy as np
 
 from simbench.errors import make_folder
 from simbench.leaderboard import build_leaderboard
+from simbench.stats import mean_interval
 
-BOOTSTRAP_SAMPLES = 2000
 SUB_METRICS = (("NC", "nc"), ("DAC", "dac"), ("TTC", "ttc"), ("C", "comfort"), ("EP", "ep"), ("TLC", "tlc"))
-
-
-def bootstrap_interval(values: np.ndarray, level: float = 0.95, seed: int = 0) -> tuple[float, float]:
-    """Percentile bootstrap interval of the mean of `values`."""
-    values = np.asarray(values, float)
-    if len(values) < 2:
-        return float(values.mean()), float(values.mean())
-    rng = np.random.default_rng(seed)
-    means = values[rng.integers(0, len(values), (BOOTSTRAP_SAMPLES, len(values)))].mean(axis=1)
-    tail = 100.0 * (1.0 - level) / 2.0
-    return float(np.percentile(means, tail)), float(np.percentile(means, 100.0 - tail))
 
 
 def plot_leaderboard(records: list[dict[str, Any]], path: str | Path) -> None:
@@ -56,7 +44,7 @@ def plot_leaderboard(records: list[dict[str, Any]], path: str | Path) -> None:
         for k, agent in enumerate(present):
             values = np.array(cells[(agent, scenario)])
             mean = float(values.mean())
-            low, high = bootstrap_interval(values)
+            low, high = mean_interval(values)
             x = j + (k - (len(present) - 1) / 2) * width
             colour = colours[agents.index(agent)]
             bars = left.bar([x], [mean], width, yerr=[[mean - low], [high - mean]], capsize=3, color=colour)
@@ -72,7 +60,13 @@ def plot_leaderboard(records: list[dict[str, Any]], path: str | Path) -> None:
     for i, agent in enumerate(agents):
         row = summary[agent]
         xs = np.arange(len(SUB_METRICS)) + (i - (len(agents) - 1) / 2) * width
-        right.bar(xs, [row[key] for _, key in SUB_METRICS], width, color=colours[i], label=agent)
+        right.bar(
+            xs,
+            [np.nan if row[key] is None else row[key] for _, key in SUB_METRICS],
+            width,
+            color=colours[i],
+            label=agent,
+        )
     right.set_xticks(range(len(SUB_METRICS)), [label for label, _ in SUB_METRICS])
     right.set_ylim(0, 1.05)
     right.set_ylabel("fraction of episodes passing / mean score")

@@ -172,6 +172,7 @@ class ClosedLoop:
         self.termination: str | None = None
         self.failure: str | None = None
         self.route_length = float(world.route.arclength[-1])
+        self.contacts: set[int] = set()  # agents that have touched the ego: each is judged at first contact
         return world
 
     @property
@@ -216,7 +217,7 @@ class ClosedLoop:
                 return
             self.history.append(world)
             self.worlds.append(world)
-            if _at_fault_collision(world):
+            if self._first_contact_at_fault(world):
                 self.termination = "at_fault_collision"
             elif world.route.station(world.ego.xy) >= self.route_length - ROUTE_END_MARGIN:
                 self.termination = "route_completed"
@@ -224,6 +225,29 @@ class ClosedLoop:
                 self.termination = "time_limit"
             if self.done:
                 return
+
+    def _first_contact_at_fault(self, world: World) -> bool:
+        """Whether an agent touches the ego for the first time, at the ego's fault, with a vehicle: the rule
+        NC applies (nuPlan's: each agent judged at its first contact), so the episode ends where NC says 0."""
+        agents = world.agents
+        if not len(agents):
+            return False
+        ego = np.array([getattr(world.ego, f) for f in EGO_FIELDS])
+        collisions = classify_collisions(
+            world.step,
+            ego,
+            agents.ids,
+            agents.xy,
+            agents.heading,
+            agents.speed,
+            agents.length,
+            agents.width,
+            agents.kind,
+            world.lanes,
+        )
+        new = [c for c in collisions if c.agent_id not in self.contacts]
+        self.contacts.update(c.agent_id for c in new)
+        return any(c.at_fault and not c.static_object for c in new)
 
     def trace(self, meta: dict[str, Any]) -> Trace:
         meta = dict(meta, termination=self.termination, failure=self.failure, dt=self.spec.dt)
@@ -260,27 +284,6 @@ class EpisodeRunner:
             except InvalidAction as error:
                 loop.fail(f"invalid_action: {error}")
         return loop.trace(meta)
-
-
-def _at_fault_collision(world: World) -> bool:
-    """An at-fault vehicle collision ends the episode (DESIGN: scoring)."""
-    agents = world.agents
-    if not len(agents):
-        return False
-    ego = np.array([getattr(world.ego, f) for f in EGO_FIELDS])
-    collisions = classify_collisions(
-        world.step,
-        ego,
-        agents.ids,
-        agents.xy,
-        agents.heading,
-        agents.speed,
-        agents.length,
-        agents.width,
-        agents.kind,
-        world.lanes,
-    )
-    return any(c.at_fault and not c.static_object for c in collisions)
 
 
 def source_digest(root: Path) -> str:

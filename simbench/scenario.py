@@ -122,4 +122,19 @@ def load_scenario(name_or_path: str) -> ScenarioSpec:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as error:
         raise UserError(f"{path}: not valid YAML: {error}") from None
-    return spec_from_dict(data, str(path))
+    spec = spec_from_dict(data, str(path))
+    if name_or_path not in builtin and spec.name in builtin:
+        _refuse_a_builtin_name(spec, load_scenario(spec.name))
+    return spec
+
+
+def _refuse_a_builtin_name(spec: ScenarioSpec, builtin: ScenarioSpec) -> None:
+    """Results, --resume and the leaderboard key episodes by scenario name: a user's file that takes a shipped
+    scenario's name must be that scenario, or its episodes would be mixed with the real ones."""
+    ours, theirs = spec.to_dict(), builtin.to_dict()
+    differing = [key for key in ours if ours[key] != theirs.get(key)]
+    if differing:
+        raise UserError(
+            f"{spec.source}: field 'name': '{spec.name}' is a shipped scenario's name, but this file differs from "
+            f"it in {', '.join(differing)}; results are keyed by name, so give your scenario a name of its own"
+        )

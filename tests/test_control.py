@@ -56,3 +56,42 @@ def test_past_a_short_plans_end_it_steers_along_the_end_heading(end_heading):
         assert abs(steer) < 0.03  # along the last segment it would be a hard right (about -1 rad)
     else:
         assert np.sign(steer) == np.sign(end_heading) and 0.03 < abs(steer) < abs(end_heading)
+
+
+def braking(speed: float, decel: float) -> np.ndarray:
+    """Poses of a plan that brakes at a constant rate from speed until it stands."""
+    t = np.minimum(np.arange(1, PLAN_STEPS + 1) * PLAN_DT, speed / decel)
+    return np.stack([speed * t - 0.5 * decel * t**2, np.zeros(PLAN_STEPS), np.zeros(PLAN_STEPS)], -1)
+
+
+@pytest.mark.parametrize("decel", [1.0, 2.0, 3.0, 4.0, 5.0])
+def test_a_braking_plan_is_executed_at_the_planned_deceleration(decel):
+    """Replanned every 0.5 s from the current state, a constant-deceleration plan is driven at that
+    deceleration (within 10%), not amplified by a speed correction that counts the plan's braking twice."""
+    tracker, state, executed = Tracker(DT), ego(25.0), []
+    for step in range(40):
+        if step % 5 == 0:
+            tracker.set_plan(Plan(braking(state.speed, decel)), state, step * DT)
+        state = bicycle_step(state, tracker.control(state, step * DT), DT)
+        executed.append(state.accel)
+    steady = np.array(executed[10:])  # after the jerk-limited onset
+    assert np.abs(steady + decel).max() < 0.1 * decel
+    assert -min(executed) < 1.15 * decel
+
+
+def test_a_steady_plan_gives_no_jerk():
+    tracker, state, executed = Tracker(DT), ego(15.0), []
+    for step in range(30):
+        if step % 5 == 0:
+            tracker.set_plan(Plan(straight(15.0)), state, step * DT)
+        state = bicycle_step(state, tracker.control(state, step * DT), DT)
+        executed.append(state.accel)
+    assert np.abs(executed).max() < 1e-9
+
+
+def test_the_emergency_jerk_limit_follows_the_plan_not_the_correction():
+    """A plan braking at 3 m/s^2 from a speed it is already behind keeps the comfortable jerk limit."""
+    tracker, state = Tracker(DT), ego(20.0)
+    tracker.set_plan(Plan(braking(18.0, 3.0)), ego(18.0), 0.0)  # the ego is 2 m/s faster than the plan
+    first = tracker.control(state, 0.0).accel
+    assert first == pytest.approx(-tracker.limits.max_jerk * DT)

@@ -8,8 +8,6 @@ import sys
 
 import numpy as np
 
-from simbench.plot import bootstrap_interval
-
 
 def test_leaderboard_plot_is_written(tmp_path):
     rng = np.random.default_rng(0)
@@ -30,10 +28,3 @@ def test_leaderboard_plot_is_written(tmp_path):
     )
     assert result.returncode == 0, result.stderr
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
-
-
-def test_bootstrap_interval_brackets_the_mean_and_stays_in_range():
-    values = np.array([0.0, 1.0, 1.0, 1.0, 0.0, 1.0])
-    low, high = bootstrap_interval(values)
-    assert 0.0 <= low < values.mean() < high <= 1.0
-    assert bootstrap_interval(np.array([0.7])) == (0.7, 0.7)

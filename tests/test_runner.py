@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
+from test_scoring import two_lane_map
 
 from simbench.executors import iter_results
-from simbench.runner import Job, run_episode
+from simbench.runner import ClosedLoop, Job, run_episode
+from simbench.scenario import load_scenario
+from simbench.scoring.pdms import no_collision
 from simbench.trace import Trace
+from simbench.world import AgentKind, Agents, Command, EgoState, Route, World
 
 SHORT = "tests/data/merge-short.yaml"
 
@@ -86,3 +91,35 @@ def test_reference_cache_is_keyed_by_code_version(monkeypatch):
     monkeypatch.setattr(runner, "code_digest", lambda: "newer-code")
     after = runner._reference_key(spec, 3)
     assert before != after and before.name == after.name == "3.json"
+
+
+def _world(step: int, other_speed: float) -> World:
+    """The ego in lane 0 at 10 m/s; a car level with it on the left, brushing it (0.2 m of overlap)."""
+    lanes = two_lane_map()
+    ego = EgoState(x=10.0 + step, y=0.0, heading=0.0, speed=10.0, length=5.0, width=2.0)
+    agents = Agents(
+        ids=np.array([7]),
+        xy=np.array([[9.0 + step, 1.8]]),
+        heading=np.zeros(1),
+        velocity=np.array([[other_speed, 0.0]]),
+        length=np.array([5.0]),
+        width=np.array([2.0]),
+        kind=np.array([AgentKind.VEHICLE], np.int8),
+    )
+    route = Route.from_lanes(lanes, (0,), Command.STRAIGHT)
+    return World(t=0.1 * step, step=step, ego=ego, agents=agents, lanes=lanes, route=route, signals=np.zeros(2))
+
+
+def test_the_episode_ends_where_nc_says_so():
+    """First contact: a side-swipe that is not the ego's fault. Then the other car stops while still touching:
+    judged anew that would be an at-fault 'stopped track' collision; judged at first contact (NC's rule) it
+    is not. The runner must agree with NC and go on."""
+    worlds = [_world(0, 10.0), _world(1, 0.0), _world(2, 0.0)]
+    loop = ClosedLoop(load_scenario("highway"), frozenset())
+    loop.contacts = set()
+    assert [loop._first_contact_at_fault(w) for w in worlds] == [False, False, False]
+    nc, collisions = no_collision(Trace.from_worlds(worlds, [], {"dt": 0.1}))
+    assert nc == 1.0 and [c.kind.value for c in collisions] == ["lateral"]
+    fresh = ClosedLoop(load_scenario("highway"), frozenset())
+    fresh.contacts = set()
+    assert fresh._first_contact_at_fault(worlds[1])  # the same contact seen first while stopped is at fault

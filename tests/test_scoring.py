@@ -302,10 +302,23 @@ def test_ttc_car_closing_in_beside_counts_while_spanning_lanes() -> None:
     assert result.ttc_violation_s == pytest.approx(0.0)
 
 
-def test_ttc_ignores_a_car_already_in_collision() -> None:
-    """As NAVSIM: once a car has touched the ego, only NC judges it."""
+def test_ttc_zero_horizon_counts_a_new_overlap() -> None:
+    """As NAVSIM: at the 0 s horizon a first contact counts (here: the ego straddles two lanes and the car
+    beside is not behind it), though no projection reached the car before it."""
     result = score(_car_beside(1.5, 3.0))
     assert result.any_collision
+    assert result.ttc == 0.0
+    assert result.ttc_violation_s == pytest.approx(0.0)
+
+
+def test_ttc_skips_a_car_already_in_collision() -> None:
+    """A faster car brushes the ego's left side (first contact level with it, not ahead) and, still touching,
+    draws 25 deg ahead: an old contact is NC's business, so TTC does not count it at any horizon."""
+    n = 20
+    ego_x = positions(0.0, 10.0, n)
+    other = Other(x=positions(-1.0, 13.0, n), y=EGO_WIDTH - 0.2, vx=13.0)
+    result = score(make_trace(ego_x, speed=10.0, others=(other,)))
+    assert result.collision_types == ["lateral"] and result.nc == 1.0
     assert result.ttc == 1.0
 
 
@@ -335,23 +348,8 @@ def test_ttc_braking_ego_violates_without_colliding() -> None:
 
 
 def comfort_checks(trace: Trace) -> dict[str, bool]:
-    """Whether each comfort bound holds at every step, with the same filtered signals as pdms.comfort."""
-    dt, b = trace.dt, pdms.COMFORT_BOUNDS
-    speed, accel, yaw_rate = trace.ego[:, 3], trace.ego[:, 4], trace.ego[:, 5]
-    lon = pdms._savgol(accel, dt, 8)
-    lat = pdms._savgol(speed * yaw_rate, dt, 8)
-    heading = np.unwrap(trace.ego[:, 2])
-    signals = {
-        "min_lon_accel": -lon,
-        "max_lon_accel": lon,
-        "max_abs_lat_accel": np.abs(lat),
-        "max_abs_jerk": np.abs(pdms._savgol(np.hypot(lon, lat), dt, 15, deriv=1)),
-        "max_abs_lon_jerk": np.abs(pdms._savgol(lon, dt, 15, deriv=1)),
-        "max_abs_yaw_accel": np.abs(pdms._savgol(heading, dt, 15, deriv=2)),
-        "max_abs_yaw_rate": np.abs(pdms._savgol(heading, dt, 15, deriv=1)),
-    }
-    limits = {name: (-b[name] if name == "min_lon_accel" else b[name]) for name in signals}
-    return {name: bool((signals[name] < limits[name]).all()) for name in signals}
+    """Whether each comfort bound holds at every step."""
+    return {name: bool(ok.all()) for name, ok in pdms.comfortable_steps(trace).items()}
 
 
 N_COMFORT = 40
@@ -392,13 +390,14 @@ def _accel_ramp() -> Trace:
 
 
 def _lateral_accel_step() -> Trace:
-    """Lateral accel steps from 0 to 4 m/s2 (yaw rate 0.2 at 20 m/s) at 0.5 s.
+    """Lateral accel steps from 0 to 4 m/s2 (yaw rate 0.2 at 20 m/s) 0.4 s before the episode ends.
 
     |jerk| is bounded by the change of |a| (< 6.4 m/s2 while the accel bounds hold) in the interior
-    of the episode, so the jerk bound alone can only be broken near an end, where the Savitzky-Golay
-    filter extrapolates its edge polynomial; this step is placed there on purpose.
+    of the episode, so the jerk bound alone can only be broken at the end, where the Savitzky-Golay
+    filter extrapolates its edge polynomial (the start is padded with the spawn state); this step is
+    placed there on purpose.
     """
-    yaw_rate = np.where(np.arange(N_COMFORT) < 5, 0.0, 0.2)
+    yaw_rate = np.where(np.arange(N_COMFORT) < N_COMFORT - 4, 0.0, 0.2)
     return _motion(np.full(N_COMFORT, 20.0), np.zeros(N_COMFORT), yaw_rate)
 
 
@@ -432,6 +431,25 @@ def test_smooth_constant_speed_is_comfortable() -> None:
     result = score(trace)
     assert result.comfort == 1.0
     assert result.comfortable_fraction == 1.0
+
+
+def test_the_spawn_state_pads_the_start() -> None:
+    """A car spawned at 25 m/s that brakes at 2 m/s2 from the second step: the only jerk is that step,
+    2 m/s3 through the 15-sample derivative (its slope of a step H is H per second), not the edge filter's
+    extrapolation."""
+    accel = np.r_[0.0, np.full(N_COMFORT - 1, -2.0)]
+    trace = _motion(_integrate(accel, 25.0), accel, np.zeros(N_COMFORT))
+    lon_jerk = pdms.comfort_signals(trace)["lon_jerk"]
+    assert np.abs(lon_jerk).max() == pytest.approx(2.0, abs=0.05)
+    assert pdms.comfort(trace) == (1.0, 1.0)
+
+
+def test_yaw_rate_is_filtered_over_5_samples() -> None:
+    """Half a second at 1.1 rad/s breaks the 0.95 rad/s bound; a 15-sample filter would average it to 0.5."""
+    yaw_rate = np.where((T_COMFORT >= 1.5) & (T_COMFORT < 2.0), 1.1, 0.0)
+    trace = _motion(np.full(N_COMFORT, 1.0), np.zeros(N_COMFORT), yaw_rate)
+    assert np.abs(pdms.comfort_signals(trace)["yaw_rate"]).max() == pytest.approx(1.1, abs=0.02)
+    assert not comfort_checks(trace)["max_abs_yaw_rate"]
 
 
 def test_gentle_curve_is_comfortable() -> None:
@@ -516,13 +534,16 @@ def test_failed_episode_scores_zero_with_reason() -> None:
     trace = make_trace(positions(0.0, 15.0, 40), speed=15.0, meta={"failure": "agent error: boom"})
     result = score(trace, reference=50.0)
     assert result.failure == "agent error: boom"
-    assert (result.nc, result.dac, result.ttc, result.comfort, result.ep, result.pdms) == (0, 0, 0, 0, 0, 0)
+    assert (result.pdms, result.epdms) == (0.0, 0.0)
+    assert (result.nc, result.dac, result.ttc, result.comfort, result.ep, result.tlc) == (None,) * 6
+    assert result.progress_m == pytest.approx(15.0 * DT * 39)  # what it drove before failing is kept
 
 
 def test_empty_trace_is_a_failure() -> None:
-    result = score(make_trace(np.zeros(1), speed=0.0), reference=50.0)
+    result = score(make_trace(np.zeros(1), speed=25.0), reference=50.0)
     assert result.failure == "empty trace"
     assert result.pdms == 0.0
+    assert result.mean_speed is None and result.progress_m is None  # nothing was driven
 
 
 # -- persistence -------------------------------------------------------------------------------------------

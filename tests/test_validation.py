@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -103,6 +104,21 @@ def test_cli_rejects_a_bad_backend_field_and_invalid_yaml_with_exit_2(tmp_path):
         result = _cli("run", "--agent", "idm", "--scenario", str(path), "--out", str(tmp_path / "r.jsonl"))
         assert result.returncode == 2 and str(path) in result.stderr and words in result.stderr, result.stderr
         assert "Traceback" not in result.stderr
+
+
+def test_a_user_file_may_not_take_a_shipped_scenarios_name_with_other_content(tmp_path):
+    """Results are keyed by scenario name: a 'merge' that is not the shipped merge would mix with it."""
+    shipped = Path("scenarios/merge.yaml").read_text()
+    copy = tmp_path / "merge-copy.yaml"
+    copy.write_text(shipped)
+    assert load_scenario(str(copy)).to_dict() == load_scenario("merge").to_dict()  # the same scenario: fine
+    changed = tmp_path / "denser.yaml"
+    changed.write_text(shipped.replace("duration_s:", "duration_s: 21 #"))
+    with pytest.raises(UserError, match="'merge' is a shipped scenario's name.*duration_s"):
+        load_scenario(str(changed))
+    result = _cli("run", "--agent", "idm", "--scenario", str(changed), "--out", str(tmp_path / "r.jsonl"))
+    assert result.returncode == 2 and "give your scenario a name of its own" in result.stderr
+    assert not (tmp_path / "r.jsonl").exists()
 
 
 # -- agents: only registered names or an explicit module:Class ------------------------------------------

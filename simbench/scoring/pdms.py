@@ -9,14 +9,15 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 from simbench.geometry import box_corners, boxes_overlap
+from simbench.scoring import extended
 from simbench.scoring.collisions import REAR_ANGLE, bearing_from_ego, classify_collisions, lane_context
+from simbench.scoring.filters import ACCEL_FILTER, JERK_FILTER, YAW_ACCEL_FILTER, YAW_RATE_FILTER, savgol
 from simbench.trace import Trace
 from simbench.world import LaneType, Signal
 
-TTC_HORIZONS_S = (0.0, 0.3, 0.6, 0.9)  # as NAVSIM; at 0 s only already-collided agents overlap, and they are skipped
+TTC_HORIZONS_S = (0.0, 0.3, 0.6, 0.9)  # as NAVSIM; at 0 s a new overlap with an agent ahead counts
 TTC_AHEAD_ANGLE = np.deg2rad(30.0)
 TTC_MIN_SPEED = 5e-3
 EP_MIN_REFERENCE_PROGRESS = 5.0  # metres
@@ -34,24 +35,30 @@ COMFORT_BOUNDS = {  # nuPlan / NAVSIM
 
 @dataclass
 class EpisodeScore:
-    nc: float = 0.0
-    dac: float = 0.0
-    ttc: float = 0.0
-    comfort: float = 0.0
-    ep: float = 0.0
-    tlc: float = 0.0
+    """One episode's scores. A failed episode scores 0 in PDMS and EPDMS and has no sub-metrics (None):
+    it did not run to its end, so its NC or comfort would say nothing about the agent."""
+
+    nc: float | None = None
+    dac: float | None = None
+    ttc: float | None = None
+    comfort: float | None = None
+    ep: float | None = None
+    tlc: float | None = None
     pdms: float = 0.0
-    any_collision: bool = False
-    at_fault_collision: bool = False
+    ec: float | None = None  # NAVSIM v2 extended comfort (simbench.scoring.extended)
+    lane_keeping: float | None = None
+    epdms: float = 0.0
+    any_collision: bool | None = None
+    at_fault_collision: bool | None = None
     collision_types: list[str] = field(default_factory=list)
-    off_road: bool = False
+    off_road: bool | None = None
     ttc_violation_s: float | None = None
-    comfortable_fraction: float = 0.0
-    progress_m: float = 0.0
+    comfortable_fraction: float | None = None
+    progress_m: float | None = None
     reference_progress_m: float | None = None
-    mean_speed: float = 0.0
-    duration_s: float = 0.0
-    latency_ms: float = 0.0
+    mean_speed: float | None = None
+    duration_s: float | None = None
+    latency_ms: float | None = None
     failure: str | None = None
 
     def to_dict(self) -> dict:
@@ -102,12 +109,12 @@ def _first_contact_steps(agent_ids: np.ndarray, touching: np.ndarray) -> dict[in
     return first
 
 
-def _already_collided(ids: np.ndarray, first_contact: dict[int, int], now: np.ndarray) -> np.ndarray:
-    """[S, N]: whether the agent in each slot had touched the ego at or before step now[s]."""
+def _already_collided(ids: np.ndarray, first_contact: dict[int, int], before: np.ndarray) -> np.ndarray:
+    """[S, N]: whether the agent in each slot had touched the ego before step before[s]."""
     if not first_contact:
         return np.zeros(ids.shape, dtype=bool)
     steps = np.vectorize(lambda i: first_contact.get(int(i), np.iinfo(np.int64).max), otypes=[np.int64])(ids)
-    return steps <= now[:, None]
+    return steps < before[:, None]
 
 
 def time_to_collision(
@@ -146,8 +153,10 @@ def time_to_collision(
             xy[..., 0], xy[..., 1], trace.agent_heading[later], trace.agent_length[later], trace.agent_width[later]
         )
         hit = trace.agent_valid[later] & boxes_overlap(ego_corners[:, None], corners)
-        # As NAVSIM: an agent that has already collided with the ego is the collision metric's business.
-        hit &= ~_already_collided(trace.agent_ids[later], collided_ids, now)
+        # As NAVSIM: an agent that has already collided with the ego is the collision metric's business. At the
+        # 0 s horizon a first contact at this very step is still a new overlap and counts; later horizons skip
+        # every agent in contact by now.
+        hit &= ~_already_collided(trace.agent_ids[later], collided_ids, now + (offset > 0))
         ego_xy = np.stack([x[now], y[now]], -1)[:, None]
         bearing = bearing_from_ego(ego_xy, heading[now][:, None], xy)
         counts = hit & ((bearing < TTC_AHEAD_ANGLE) | (relaxed[now][:, None] & (bearing <= REAR_ANGLE)))
@@ -175,35 +184,62 @@ def traffic_light_compliance(trace: Trace) -> float:
     return 1.0
 
 
-def _savgol(values: np.ndarray, dt: float, window: int, deriv: int = 0) -> np.ndarray:
-    window = min(window, len(values))
-    if window <= 2:
-        return np.zeros_like(values) if deriv else values
-    return savgol_filter(values, window_length=window, polyorder=min(2, window - 1), deriv=deriv, delta=dt)
+# The episode starts with this many copies of the spawn state, as NAVSIM v2 prepends the history: the filters
+# then see a car that was already driving, not an edge they must extrapolate.
+COMFORT_PADDING = JERK_FILTER[0] + ACCEL_FILTER[0]
+
+
+def _pad_with_spawn_state(trace: Trace, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(speed, lon accel, yaw rate, unwrapped heading) with n steps of the spawn state's motion before t = 0."""
+    speed, accel, yaw_rate = trace.ego[:, 3], trace.ego[:, 4], trace.ego[:, 5]
+    heading = np.unwrap(trace.ego[:, 2])
+    before = -np.arange(n, 0, -1) * trace.dt
+    return (
+        np.concatenate([np.full(n, speed[0]), speed]),
+        np.concatenate([np.full(n, accel[0]), accel]),
+        np.concatenate([np.full(n, yaw_rate[0]), yaw_rate]),
+        np.concatenate([heading[0] + yaw_rate[0] * before, heading]),
+    )
+
+
+def comfort_signals(trace: Trace) -> dict[str, np.ndarray]:
+    """The filtered signal that each comfort bound checks, one value per step of the episode.
+
+    Lateral acceleration is speed x recorded yaw rate (the kinematic model's centripetal term), since
+    the backends record no body-frame acceleration."""
+    dt, n = trace.dt, COMFORT_PADDING
+    speed, accel, yaw_rate, heading = _pad_with_spawn_state(trace, n)
+    lon_accel = savgol(accel, dt, *ACCEL_FILTER)
+    lat_accel = savgol(speed * yaw_rate, dt, *ACCEL_FILTER)
+    signals = {
+        "lon_accel": lon_accel,
+        "lat_accel": lat_accel,
+        "jerk": savgol(np.hypot(lon_accel, lat_accel), dt, *JERK_FILTER, deriv=1),
+        "lon_jerk": savgol(lon_accel, dt, *JERK_FILTER, deriv=1),
+        "yaw_rate": savgol(heading, dt, *YAW_RATE_FILTER, deriv=1),
+        "yaw_accel": savgol(heading, dt, *YAW_ACCEL_FILTER, deriv=2),
+    }
+    return {name: values[n:] for name, values in signals.items()}
+
+
+def comfortable_steps(trace: Trace) -> dict[str, np.ndarray]:
+    """Per bound of COMFORT_BOUNDS, whether it holds at each step."""
+    signals, b = comfort_signals(trace), COMFORT_BOUNDS
+    return {
+        "min_lon_accel": signals["lon_accel"] > b["min_lon_accel"],
+        "max_lon_accel": signals["lon_accel"] < b["max_lon_accel"],
+        "max_abs_lat_accel": np.abs(signals["lat_accel"]) < b["max_abs_lat_accel"],
+        "max_abs_jerk": np.abs(signals["jerk"]) < b["max_abs_jerk"],
+        "max_abs_lon_jerk": np.abs(signals["lon_jerk"]) < b["max_abs_lon_jerk"],
+        "max_abs_yaw_accel": np.abs(signals["yaw_accel"]) < b["max_abs_yaw_accel"],
+        "max_abs_yaw_rate": np.abs(signals["yaw_rate"]) < b["max_abs_yaw_rate"],
+    }
 
 
 def comfort(trace: Trace) -> tuple[float, float]:
-    """C: 1 if at every step all six nuPlan comfort bounds hold, with NAVSIM's Savitzky-Golay filters
-    (acceleration window 8, jerk / yaw derivatives window 15, polynomial order 2). Returns (C, fraction)."""
-    dt = trace.dt
-    speed, yaw_rate_recorded = trace.ego[:, 3], trace.ego[:, 5]
-    lon_accel = _savgol(trace.ego[:, 4], dt, 8)
-    lat_accel = _savgol(speed * yaw_rate_recorded, dt, 8)
-    jerk = _savgol(np.hypot(lon_accel, lat_accel), dt, 15, deriv=1)
-    lon_jerk = _savgol(lon_accel, dt, 15, deriv=1)
-    heading = np.unwrap(trace.ego[:, 2])
-    yaw_rate = _savgol(heading, dt, 15, deriv=1)
-    yaw_accel = _savgol(heading, dt, 15, deriv=2)
-    b = COMFORT_BOUNDS
-    ok = (
-        (lon_accel > b["min_lon_accel"])
-        & (lon_accel < b["max_lon_accel"])
-        & (np.abs(lat_accel) < b["max_abs_lat_accel"])
-        & (np.abs(jerk) < b["max_abs_jerk"])
-        & (np.abs(lon_jerk) < b["max_abs_lon_jerk"])
-        & (np.abs(yaw_accel) < b["max_abs_yaw_accel"])
-        & (np.abs(yaw_rate) < b["max_abs_yaw_rate"])
-    )
+    """C: 1 if at every step of the executed trajectory all six nuPlan comfort bounds hold (nuPlan's
+    closed-loop rule, nuPlan's filters, the start padded with the spawn state). Returns (C, fraction)."""
+    ok = np.logical_and.reduce(list(comfortable_steps(trace).values()))
     return (1.0 if ok.all() else 0.0), float(ok.mean()) if len(ok) else 1.0
 
 
@@ -227,15 +263,17 @@ def combine(nc: float, dac: float, ttc: float, ep: float, c: float, tlc: float =
 
 
 def score_trace(trace: Trace, reference_progress: float | None) -> EpisodeScore:
-    """Score a finished episode. A failed episode (agent error, timeout, crash) scores 0 with its reason."""
+    """Score a finished episode. A failed episode (agent error, timeout, crash) scores 0 with its reason;
+    what it measured before it failed (progress, speed, latency) is kept, its sub-metrics are None."""
     score = EpisodeScore(failure=trace.meta.get("failure"), reference_progress_m=reference_progress)
-    if len(trace):
-        score.duration_s = float(trace.t[-1] - trace.t[0])
-        score.mean_speed = float(trace.ego[:, 3].mean())
-        score.progress_m = progress_along_route(trace)
-        score.latency_ms = float(trace.plan_latency_ms.mean()) if len(trace.plan_latency_ms) else 0.0
-    if score.failure or len(trace) < 2:
+    if len(trace) < 2:
         score.failure = score.failure or "empty trace"
+        return score
+    score.duration_s = float(trace.t[-1] - trace.t[0])
+    score.mean_speed = float(trace.ego[:, 3].mean())
+    score.progress_m = progress_along_route(trace)
+    score.latency_ms = float(trace.plan_latency_ms.mean()) if len(trace.plan_latency_ms) else 0.0
+    if score.failure:
         return score
     corners = box_corners(*(trace.ego[:, i] for i in (0, 1, 2, 7, 8)))
     multiple_lanes, off_road, in_junction = lane_context(trace.lanes, corners, trace.ego[:, :2])
@@ -250,4 +288,8 @@ def score_trace(trace: Trace, reference_progress: float | None) -> EpisodeScore:
     score.ep = ego_progress(score.progress_m, reference_progress)
     score.tlc = traffic_light_compliance(trace)
     score.pdms = combine(score.nc, score.dac, score.ttc, score.ep, score.comfort, score.tlc)
+    score.ec = extended.extended_comfort(trace)
+    score.lane_keeping = extended.lane_keeping(trace, in_junction)
+    terms = {"ttc": score.ttc, "ep": score.ep, "lane_keeping": score.lane_keeping, "comfort": score.comfort}
+    score.epdms = extended.epdms(score.nc, score.dac, score.tlc, dict(terms, ec=score.ec))
     return score
