@@ -10,6 +10,7 @@ from agents.planning import (
     current_lane,
     idm_rollout,
     lane_path,
+    lateral_rate,
     neighbour_lanes,
     plan_from_world_poses,
     poses_along,
@@ -60,7 +61,7 @@ class IDMAgent(Agent):
                     break
         gap, leader_speed = path.leader(world)
         stations, _ = idm_rollout(path, world.ego.speed, np.array([np.inf]), gap, leader_speed, params=self.params)
-        return Plan(plan_from_world_poses(world, poses_along(path, stations)[0]))
+        return Plan(plan_from_world_poses(world, poses_along(path, stations, lateral_rate(world, path))[0]))
 
     def _safe(self, path: LanePath, world: World) -> bool:
         """MOBIL's safety criterion: the vehicle behind in the target lane can keep its gap."""

@@ -1,9 +1,11 @@
 """PDM-Closed (Dauner et al., 2023) on simbench: IDM proposals scored by forward simulation.
 
-Proposals: IDM at several target speeds on the current lane and each neighbour lane.
-Each is rolled out for 4 s at 10 Hz against constant-velocity predictions of the other
-agents and scored with the PDMS terms (no collision, drivable area, TTC, progress);
-the best one becomes the plan.  It is the expert that teaches the learned planners and
+Proposals: IDM at several target speeds on the current lane and each neighbour lane, each once with its
+braking held to the comfort bound and once with the emergency limit. Each is rolled out for 4 s at 10 Hz
+against constant-velocity predictions of the other agents and scored with the PDMS terms (no collision,
+drivable area, TTC, progress and, as NAVSIM's PDM-Closed does, comfort), so hard braking is chosen only
+when gentler braking would collide. The chosen lane is kept (hysteresis) unless another lane scores
+clearly better. The best proposal becomes the plan. It is the expert that teaches the learned planners and
 the reference planner whose progress normalises EP.
 """
 
@@ -12,10 +14,12 @@ from __future__ import annotations
 import numpy as np
 
 from agents.planning import (
+    IDMParams,
     LanePath,
     current_lane,
     idm_rollout,
     lane_path,
+    lateral_rate,
     neighbour_lanes,
     plan_from_world_poses,
     poses_along,
@@ -24,7 +28,7 @@ from simbench.agent import Agent, AgentInput
 from simbench.control import Plan
 from simbench.geometry import box_corners, boxes_overlap, project_on_polyline, wrap_angle
 from simbench.scoring.collisions import REAR_ANGLE, bearing_from_ego
-from simbench.scoring.pdms import TTC_AHEAD_ANGLE, combine
+from simbench.scoring.pdms import COMFORT_BOUNDS, TTC_AHEAD_ANGLE, combine
 from simbench.world import World
 
 SPEED_FRACTIONS = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
@@ -32,7 +36,10 @@ SIM_DT = 0.1
 TTC_HORIZONS = (3, 6, 9)  # steps of 0.1 s
 LANE_CHANGE_PENALTY = 0.02
 KEEP_TARGET_BONUS = 0.03
+SWITCH_MARGIN = 0.1  # another lane must beat the chosen lane's best proposal by this much to take over
 AGENT_RANGE = 100.0
+COMFORT_BRAKING = IDMParams(max_decel=3.5)  # inside the -4.05 m/s^2 comfort bound, with room for the tracker
+EMERGENCY_BRAKING = IDMParams()
 
 
 class PDMClosedAgent(Agent):
@@ -52,17 +59,21 @@ class PDMClosedAgent(Agent):
         candidates, known_road, owners = [], [], []
         for index, path in enumerate(paths):
             gap, leader_speed = path.leader(world, yield_to_merging=True)
-            stations, _ = idm_rollout(path, world.ego.speed, targets, gap, leader_speed, dt=SIM_DT)
-            candidates.append(poses_along(path, stations, SIM_DT))
-            known_road.append(stations < path.stations[-1] - 1.0)  # past the map's end the road is unknown
-            owners.extend([index] * len(targets))
+            for braking in (COMFORT_BRAKING, EMERGENCY_BRAKING):
+                stations, _ = idm_rollout(path, world.ego.speed, targets, gap, leader_speed, SIM_DT, params=braking)
+                candidates.append(poses_along(path, stations, lateral_rate(world, path), SIM_DT))
+                known_road.append(stations < path.stations[-1] - 1.0)  # past the map's end the road is unknown
+                owners.extend([index] * len(targets))
         poses = np.concatenate(candidates)  # [K, T, 3]
         owners = np.array(owners)
         scores = self._score(world, poses, np.concatenate(known_road), owners, paths)
         bonus = np.where(owners == 0, 0.0, -LANE_CHANGE_PENALTY)
-        bonus += np.where(np.array([lanes[o] for o in owners]) == self._target_lane, KEEP_TARGET_BONUS, 0.0)
+        on_target = np.array([lanes[o] for o in owners]) == self._target_lane
+        bonus += np.where(on_target, KEEP_TARGET_BONUS, 0.0)
         total = scores + bonus
         best = int(np.argmax(total))
+        if on_target.any() and not on_target[best] and total[best] < total[on_target].max() + SWITCH_MARGIN:
+            best = int(np.flatnonzero(on_target)[np.argmax(total[on_target])])  # no flip without a clear cause
         self._target_lane = lanes[owners[best]]
         modes = np.stack([plan_from_world_poses(world, p, SIM_DT) for p in poses])
         return Plan(modes[best], modes=modes, mode_scores=scores)
@@ -101,8 +112,21 @@ class PDMClosedAgent(Agent):
         feasible = (nc * dac) > 0
         best_progress = progress[feasible].max() if feasible.any() else progress.max()
         ep = np.where(best_progress < 1.0, 1.0, np.clip(progress / max(best_progress, 1e-6), 0.0, 1.0))
-        score = np.array([combine(nc[i], dac[i], ttc[i], ep[i], 1.0) for i in range(k)])
+        comfortable = self._comfortable(poses, ego.speed)
+        score = np.array([combine(nc[i], dac[i], ttc[i], ep[i], comfortable[i]) for i in range(k)])
         return score + 1e-3 * first_hit / n_steps
+
+    @staticmethod
+    def _comfortable(poses: np.ndarray, speed0: float) -> np.ndarray:
+        """[K]: 1 where a proposal's longitudinal and lateral acceleration stay inside the comfort bounds."""
+        speed = np.linalg.norm(np.gradient(poses[..., :2], SIM_DT, axis=1), axis=-1)
+        speed = np.concatenate([np.full((len(poses), 1), speed0), speed], axis=1)
+        lon = np.diff(speed, axis=1) / SIM_DT
+        yaw_rate = np.gradient(np.unwrap(poses[..., 2], axis=1), SIM_DT, axis=1)
+        lat = speed[:, 1:] * yaw_rate
+        b = COMFORT_BOUNDS
+        ok = (lon > b["min_lon_accel"]) & (lon < b["max_lon_accel"]) & (np.abs(lat) < b["max_abs_lat_accel"])
+        return ok.all(axis=1).astype(float)
 
     @staticmethod
     def _in_lane(path: LanePath, xy: np.ndarray) -> np.ndarray:

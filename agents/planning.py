@@ -23,7 +23,8 @@ from simbench.geometry import (
 from simbench.world import STOP_SIGNALS, LaneType, World
 
 PATH_SPACING = 1.0  # metres between path points
-LATERAL_SETTLE_S = 4.0  # horizon over which the lateral offset is blended out
+LANE_CHANGE_LAT_ACCEL = 1.5  # m/s^2: the peak lateral acceleration a plan back to a lane centre asks for
+MIN_SETTLE_S = 1.0  # s: the shortest return to the centreline (for small offsets)
 MAX_LAT_ACCEL = 2.5  # m/s^2 allowed in curves when choosing speeds
 COMFORT_DECEL = 1.5  # m/s^2 used to slow down ahead of curves
 
@@ -122,9 +123,9 @@ def lane_path(world: World, lane: int, length_ahead: float = 160.0) -> LanePath:
     lanes = world.lanes
     chain = [lane]
     predecessors = [p for p in lanes.predecessors[lane] if p in world.route.lanes] or list(lanes.predecessors[lane])
+    total = polyline_arclength(lanes.centerlines[lane])[-1]  # what lies ahead: a long predecessor must not count
     if predecessors:
         chain.insert(0, predecessors[0])
-    total = sum(polyline_arclength(lanes.centerlines[i])[-1] for i in chain)
     while total < length_ahead + 60.0:
         nxt = _next_lane(world, chain[-1], set(chain))
         if nxt is None:
@@ -223,22 +224,39 @@ def idm_rollout(
     return stations, speeds
 
 
-def poses_along(path: LanePath, stations: np.ndarray, dt: float = 0.1) -> np.ndarray:
-    """World poses [K, T, 3] at the given stations, the ego's lateral offset blended out smoothly."""
+def lateral_profile(offset0: float, rate0: float, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(offset, its rate) at times t: a cubic from the ego's lateral offset and lateral speed to the centreline.
+
+    The settle time grows with the offset so that the peak lateral acceleration stays near
+    LANE_CHANGE_LAT_ACCEL, and shrinks as the offset does: replanning every 0.5 s from the current state
+    finishes a lane change in finite time instead of creeping across the lane line.
+    """
+    settle = max(MIN_SETTLE_S, float(np.sqrt(6.0 * abs(offset0) / LANE_CHANGE_LAT_ACCEL)))
+    u = np.clip(t / settle, 0.0, 1.0)
+    offset = offset0 * (2 * u**3 - 3 * u**2 + 1) + rate0 * settle * (u**3 - 2 * u**2 + u)
+    rate = (offset0 * (6 * u**2 - 6 * u) + rate0 * settle * (3 * u**2 - 4 * u + 1)) / settle
+    return offset, np.where(u < 1.0, rate, 0.0)
+
+
+def poses_along(path: LanePath, stations: np.ndarray, lateral_rate: float, dt: float = 0.1) -> np.ndarray:
+    """World poses [K, T, 3] at the given stations, the ego's lateral offset (moving at lateral_rate, m/s left)
+    blended out smoothly."""
     k, n_steps = stations.shape
     t = (np.arange(n_steps) + 1) * dt
-    u = np.clip(t / LATERAL_SETTLE_S, 0.0, 1.0)
-    # Quadratic decay: unlike a smoothstep it starts moving at once, so replanning every 0.5 s (which
-    # restarts the profile) still finishes a lane change instead of creeping across the lane line.
-    offset = path.ego_offset * (1.0 - u) ** 2
+    offset, d_offset = lateral_profile(path.ego_offset, lateral_rate, t)
     centre, heading = interpolate_polyline(path.points, stations.reshape(-1))
     centre, heading = centre.reshape(k, n_steps, 2), heading.reshape(k, n_steps)
     normal = np.stack([-np.sin(heading), np.cos(heading)], -1)
     xy = centre + offset[None, :, None] * normal
-    d_offset = np.gradient(offset, dt)
     speed = np.maximum(np.gradient(stations, dt, axis=1), 0.5)
     heading = heading + np.arctan2(d_offset[None], speed)
     return np.concatenate([xy, heading[..., None]], -1)
+
+
+def lateral_rate(world: World, path: LanePath) -> float:
+    """The ego's speed across the path (m/s, left positive)."""
+    _, heading = interpolate_polyline(path.points, np.array([path.ego_station]))
+    return float(world.ego.speed * np.sin(wrap_angle(world.ego.heading - heading[0])))
 
 
 def plan_from_world_poses(world: World, poses: np.ndarray, dt: float = 0.1) -> np.ndarray:
