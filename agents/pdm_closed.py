@@ -108,7 +108,10 @@ class PDMClosedAgent(Agent):
             ttc = self._ttc(poses, ego, corners, xy, owners)
         on_road = world.lanes.on_drivable_area(ego_corners[:, 4::5].reshape(-1, 2)).reshape(k, -1, 4).all(-1)
         dac = np.where((on_road | ~known_road[:, 4::5]).all(axis=1), 1.0, 0.0)
-        progress = np.array([p[-1] for p in np.linalg.norm(np.diff(poses[..., :2], axis=1), axis=-1).cumsum(1)])
+        # Progress along the route, as EP measures it: a path that leaves the route (a neighbour lane going
+        # straight where the route turns) earns what it makes along the route, not its own length.
+        end_station, _ = project_on_polyline(poses[:, -1, :2], world.route.centerline)
+        progress = np.maximum(end_station - world.route.station(ego.xy), 0.0)
         feasible = (nc * dac) > 0
         best_progress = progress[feasible].max() if feasible.any() else progress.max()
         ep = np.where(best_progress < 1.0, 1.0, np.clip(progress / max(best_progress, 1e-6), 0.0, 1.0))

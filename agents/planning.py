@@ -27,6 +27,7 @@ LANE_CHANGE_LAT_ACCEL = 1.5  # m/s^2: the peak lateral acceleration a plan back 
 MIN_SETTLE_S = 1.0  # s: the shortest return to the centreline (for small offsets)
 MAX_LAT_ACCEL = 2.5  # m/s^2 allowed in curves when choosing speeds
 COMFORT_DECEL = 1.5  # m/s^2 used to slow down ahead of curves
+CURVE_LOOKAHEAD_S = 1.5
 
 
 @dataclass(frozen=True)
@@ -197,7 +198,9 @@ def idm_rollout(
     stations, speeds = np.zeros((k, n_steps)), np.zeros((k, n_steps))
     for step in range(n_steps):
         t = step * dt
-        desired = np.minimum(target_speeds, np.interp(s, path.stations, path.speed_envelope))
+        # The curve envelope where the car will be in CURVE_LOOKAHEAD_S: IDM's free-road term brakes gently and
+        # late, so aiming at the envelope under the car itself would enter a bend too fast.
+        desired = np.minimum(target_speeds, np.interp(s + v * CURVE_LOOKAHEAD_S, path.stations, path.speed_envelope))
         desired = np.maximum(desired, 0.1)
         # Improved IDM free-road term: above the desired speed, slow down at most at the comfortable rate.
         ratio = v / desired
@@ -232,6 +235,8 @@ def lateral_profile(offset0: float, rate0: float, t: np.ndarray) -> tuple[np.nda
     finishes a lane change in finite time instead of creeping across the lane line.
     """
     settle = max(MIN_SETTLE_S, float(np.sqrt(6.0 * abs(offset0) / LANE_CHANGE_LAT_ACCEL)))
+    if rate0 * offset0 > 0.0:  # drifting away from the centre: turn back now rather than plan an overshoot
+        rate0 = 0.0
     u = np.clip(t / settle, 0.0, 1.0)
     offset = offset0 * (2 * u**3 - 3 * u**2 + 1) + rate0 * settle * (u**3 - 2 * u**2 + u)
     rate = (offset0 * (6 * u**2 - 6 * u) + rate0 * settle * (3 * u**2 - 4 * u + 1)) / settle
@@ -268,14 +273,16 @@ def plan_from_world_poses(world: World, poses: np.ndarray, dt: float = 0.1) -> n
 
 
 def neighbour_lanes(world: World, lane: int) -> list[int]:
-    """Lanes one lane-width to either side of `lane`, heading the same way (not junction connectors)."""
+    """Lanes one lane-width to either side of `lane`, heading the same way (not junction connectors, and no
+    on-ramp unless the ego is on one: a ramp ends, so changing into it leads off the road)."""
     lanes = world.lanes
     ego = world.ego
     width = lanes.widths[lane]
     _, own_offset = project_on_polyline(ego.xy[None], lanes.centerlines[lane])
+    excluded = {LaneType.JUNCTION} if lanes.types[lane] == LaneType.RAMP else {LaneType.JUNCTION, LaneType.RAMP}
     result = []
     for other in range(len(lanes)):
-        if other == lane or lanes.types[other] == LaneType.JUNCTION or lanes.types[lane] == LaneType.JUNCTION:
+        if other == lane or lanes.types[other] in excluded or lanes.types[lane] == LaneType.JUNCTION:
             continue
         line = lanes.centerlines[other]
         station, offset = project_on_polyline(ego.xy[None], line)
