@@ -84,6 +84,7 @@ class BevRulesAgent(Agent):
     def _bend_speed(path: np.ndarray) -> float:
         """The highest speed that takes the band's sharpest bend ahead at MAX_LAT_ACCEL."""
         stations = polyline_arclength(path)
-        _, heading = interpolate_polyline(path, np.arange(0.0, min(LOOK_AHEAD_M, stations[-1]), 2.0))
+        # From 3 m on: the first metres join the ego to the band's middle, a shift, not a bend.
+        _, heading = interpolate_polyline(path, np.arange(3.0, min(LOOK_AHEAD_M, stations[-1]), 2.0))
         curvature = np.abs(np.diff(np.unwrap(heading))).max(initial=0.0) / 2.0
         return float(np.sqrt(MAX_LAT_ACCEL / max(curvature, 1e-6)))
