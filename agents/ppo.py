@@ -13,6 +13,7 @@ torch and stable-baselines3 are imported inside functions so that ``simbench --h
 from __future__ import annotations
 
 import functools
+import importlib.util
 import json
 import time
 from pathlib import Path
@@ -167,6 +168,11 @@ def train(config_path: Path, out_dir: Path | None) -> None:
     from simbench.scenario import load_scenario
 
     config = _read_config(config_path)
+    progress_bar = bool(config.get("progress_bar", True))
+    if progress_bar and importlib.util.find_spec("tqdm") is None:
+        raise UserError(
+            f"{config_path}: field 'progress_bar': needs tqdm: pip install 'simbench[progress]', or set it false"
+        )
     torch.set_num_threads(1)  # the net is small: more threads only contend with the env workers for the cores
     scenarios = list(config["scenarios"])
     for scenario in scenarios:
@@ -196,7 +202,7 @@ def train(config_path: Path, out_dir: Path | None) -> None:
     model.set_logger(Logger(folder=None, output_formats=[CSVOutputFormat(str(out / "ppo-log.csv"))]))
     started = time.perf_counter()
     try:
-        model.learn(total_timesteps=int(config["total_timesteps"]), progress_bar=bool(config.get("progress_bar", True)))
+        model.learn(total_timesteps=int(config["total_timesteps"]), progress_bar=progress_bar)
     finally:
         env.close()
     wall_s = time.perf_counter() - started

@@ -196,15 +196,14 @@ def render(
 
     Either --trace FILE (no simulation is run) or --agent A --scenario S [--seed K] (plays the episode, then
     draws its trace)."""
-    from simbench.render import FORMATS, RenderConfig, load_trace, render_trace
+    from simbench.render import RenderConfig, check_output, load_trace, render_trace
 
-    if out.suffix.lower() not in FORMATS:
-        _fail(f"cannot write '{out}': the output must end in {' or '.join(FORMATS)}")
     by_trace = trace is not None and agent is None and scenario is None
-    if not (by_trace or (trace is None and agent and scenario)):
-        _fail("give either --trace FILE, or --agent and --scenario")
     config = RenderConfig(size=size, every=every)
     try:
+        check_output(out)
+        if not (by_trace or (trace is None and agent and scenario)):
+            raise UserError("give either --trace FILE, or --agent and --scenario")
         frames = (
             render_trace(load_trace(trace), out, config)
             if by_trace

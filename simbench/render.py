@@ -11,6 +11,7 @@ its termination reason; a collision (the ego box touching another box) is marked
 
 from __future__ import annotations
 
+import importlib.util
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -256,11 +257,20 @@ def _fmt(value: Any) -> str:
     return "-" if value is None else f"{float(value):.2f}"
 
 
-def render_trace(trace: Trace, out: str | Path, config: RenderConfig = RenderConfig()) -> int:
-    """Write the animation of `trace` to `out` (.gif or .mp4); returns the number of frames."""
+def check_output(out: str | Path) -> None:
+    """Refuse an output that cannot be written before any frame is drawn (or any episode is played): an
+    unknown suffix, or .mp4 without the optional ffmpeg binary (the `video` extra)."""
     out = Path(out)
     if out.suffix.lower() not in FORMATS:
         raise UserError(f"cannot write '{out}': the output must end in {' or '.join(FORMATS)}")
+    if out.suffix.lower() == ".mp4" and importlib.util.find_spec("imageio_ffmpeg") is None:
+        raise UserError(f"cannot write '{out}': MP4 needs ffmpeg: pip install 'simbench[video]' (or write a .gif)")
+
+
+def render_trace(trace: Trace, out: str | Path, config: RenderConfig = RenderConfig()) -> int:
+    """Write the animation of `trace` to `out` (.gif or .mp4); returns the number of frames."""
+    out = Path(out)
+    check_output(out)
     renderer = FrameRenderer(trace, config)
     frames = [renderer.frame(step) for step in renderer.steps()]
     fps = 1.0 / (trace.dt * config.every)
@@ -270,10 +280,6 @@ def render_trace(trace: Trace, out: str | Path, config: RenderConfig = RenderCon
     if out.suffix.lower() == ".gif":
         imageio.mimwrite(out, frames, format="GIF", duration=1000.0 / fps, loop=0)
         return len(frames)
-    try:
-        import imageio_ffmpeg  # noqa: F401 - the MP4 writer's ffmpeg binary ships in this wheel
-    except ImportError:
-        raise UserError("writing .mp4 needs the imageio-ffmpeg package; install it or write a .gif") from None
     try:
         with imageio.get_writer(out, format="FFMPEG", fps=fps, codec="libx264", quality=7) as writer:
             for frame in frames:

@@ -77,3 +77,16 @@ def test_unknown_config_key_is_a_user_error(tmp_path):
         [sys.executable, "-m", "simbench.cli", "train", "ppo", "--config", str(path)], capture_output=True, text=True
     )
     assert result.returncode == 2 and "learning_rat" in result.stderr
+
+
+def test_progress_bar_without_tqdm_names_the_extra(tmp_path):
+    path = tmp_path / "ppo.yaml"
+    path.write_text("scenarios: [merge]\ntotal_timesteps: 10\nprogress_bar: true\n")
+    code = "import sys; sys.modules['tqdm'] = None; from simbench.cli import main; main()"
+    result = subprocess.run(
+        [sys.executable, "-c", code, "train", "ppo", "--config", str(path), "--out", str(tmp_path / "w")],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 2 and "progress_bar" in result.stderr, result.stderr
+    assert "pip install 'simbench[progress]'" in result.stderr and "Traceback" not in result.stderr

@@ -55,6 +55,20 @@ def test_render_cli_from_trace(trace_file, tmp_path):
     assert (tmp_path / "ep.gif").stat().st_size > 0
 
 
+WITHOUT_FFMPEG = "import sys; sys.modules['imageio_ffmpeg'] = None; from simbench.cli import main; main()"
+
+
+@pytest.mark.parametrize("suffix, code", [(".mp4", 2), (".gif", 0)])
+def test_without_the_video_extra_mp4_names_the_extra_and_gif_still_works(trace_file, tmp_path, suffix, code):
+    out = tmp_path / f"ep{suffix}"
+    args = ["render", "--trace", str(trace_file), "--out", str(out), "--every", "10"]
+    result = subprocess.run([sys.executable, "-c", WITHOUT_FFMPEG, *args], capture_output=True, text=True)
+    assert result.returncode == code, result.stderr
+    assert out.exists() == (code == 0)
+    if code:
+        assert "pip install 'simbench[video]'" in result.stderr and "Traceback" not in result.stderr
+
+
 @pytest.mark.parametrize(
     "args, message",
     [
