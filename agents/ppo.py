@@ -16,6 +16,7 @@ import functools
 import importlib.util
 import json
 import time
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +28,7 @@ from simbench.agent import Agent, AgentInput
 from simbench.control import Control
 from simbench.errors import UserError, make_folder
 
-WEIGHTS = Path(__file__).parent / "weights" / "ppo.safetensors"
+WEIGHTS = Path(str(resources.files("agents") / "weights" / "ppo.safetensors"))  # shipped as package data
 ACCEL_RANGE = (-5.0, 2.0)  # m/s^2; the top is inside the comfort bound (2.4)
 MAX_STEER = 0.05  # rad
 NORMALISED_KEYS = ("agents", "lanes", "status")  # the Box parts of the observation; masks and command stay raw

@@ -7,7 +7,7 @@
 #         --episodes 40 --seed 400 --driver teacher --workers 2 --out data/v2-dagger10
 data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5, data/v2-dagger6, data/v2-dagger7, data/v2-dagger8, data/v2-dagger9, data/v2-dagger10]   # each folder split on its own
 oversample: {intersection: 3, sumo-intersection: 2}   # training shards of these scenarios repeated
-init: agents/weights/teacher-dagger9.safetensors   # relative to the repository root
+init: agents/weights/teacher-dagger9.safetensors   # paths are relative to the current folder (the checkout root)
 output: agents/weights/teacher-dagger10.safetensors
 run_dir: runs/teacher-dagger10
 seed: 0

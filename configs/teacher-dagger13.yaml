@@ -10,7 +10,7 @@
 #         --episodes 40 --seed 520 --driver teacher --workers 2 --out data/v2-dagger13
 data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5, data/v2-dagger6, data/v2-dagger7, data/v2-dagger8, data/v2-dagger9, data/v2-dagger10, data/v2-dagger11, data/v2-dagger12, data/v2-dagger13]   # each folder split on its own
 oversample: {intersection: 3, sumo-intersection: 2, roundabout: 2}   # training shards of these scenarios repeated
-init: agents/weights/teacher-dagger12.safetensors   # relative to the repository root
+init: agents/weights/teacher-dagger12.safetensors   # paths are relative to the current folder (the checkout root)
 output: agents/weights/teacher-dagger13.safetensors
 run_dir: runs/teacher-dagger13
 seed: 0

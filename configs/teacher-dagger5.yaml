@@ -21,7 +21,7 @@
 #         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
 #         --episodes 40 --seed 200 --driver teacher --workers 2 --out data/v2-dagger5
 data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5]   # each split on its own
-output: agents/weights/teacher-dagger5.safetensors   # relative to the repository root
+output: agents/weights/teacher-dagger5.safetensors   # paths are relative to the current folder (the checkout root)
 run_dir: runs/teacher-dagger5
 seed: 0
 epochs: 10

@@ -7,7 +7,7 @@
 #         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
 #         --episodes 40 --seed 240 --driver teacher --workers 2 --out data/v2-dagger6
 data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5, data/v2-dagger6]   # each folder split on its own
-init: agents/weights/teacher-dagger5.safetensors   # relative to the repository root
+init: agents/weights/teacher-dagger5.safetensors   # paths are relative to the current folder (the checkout root)
 output: agents/weights/teacher-dagger6.safetensors
 run_dir: runs/teacher-dagger6
 seed: 0

@@ -7,7 +7,7 @@
 #         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
 #         --episodes 40 --seed 280 --driver teacher --workers 2 --out data/v2-dagger7
 data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5, data/v2-dagger6, data/v2-dagger7]   # each folder split on its own
-init: agents/weights/teacher-dagger6.safetensors   # relative to the repository root
+init: agents/weights/teacher-dagger6.safetensors   # paths are relative to the current folder (the checkout root)
 output: agents/weights/teacher-dagger7.safetensors
 run_dir: runs/teacher-dagger7
 seed: 0

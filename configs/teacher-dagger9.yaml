@@ -9,7 +9,7 @@
 #         --episodes 40 --seed 360 --driver teacher --workers 2 --out data/v2-dagger9
 data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5, data/v2-dagger6, data/v2-dagger7, data/v2-dagger8, data/v2-dagger9]   # each folder split on its own
 oversample: {intersection: 3, sumo-intersection: 2}   # training shards of these scenarios repeated
-init: agents/weights/teacher-dagger8.safetensors   # relative to the repository root
+init: agents/weights/teacher-dagger8.safetensors   # paths are relative to the current folder (the checkout root)
 output: agents/weights/teacher-dagger9.safetensors
 run_dir: runs/teacher-dagger9
 seed: 0

@@ -17,6 +17,7 @@ learner itself drives into, mistakes included.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import subprocess
@@ -156,14 +157,13 @@ def collect_episode(
 
 
 def _code_version() -> str:
+    """simbench's version, plus the git commit when it runs from a checkout (an installed copy has none, even in a
+    virtual environment inside a checkout)."""
+    here = Path(__file__)
     try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"],
-            capture_output=True,
-            text=True,
-            cwd=Path(__file__).parent,
-            timeout=5,
-        ).stdout.strip()
+        git = functools.partial(subprocess.run, capture_output=True, text=True, cwd=here.parent, timeout=5)
+        tracked = git(["git", "ls-files", "--error-unmatch", here.name]).returncode == 0
+        commit = git(["git", "rev-parse", "--short", "HEAD"]).stdout.strip() if tracked else ""
     except (OSError, subprocess.SubprocessError):
         commit = ""
     return f"{__version__}+{commit}" if commit else __version__

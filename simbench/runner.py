@@ -18,6 +18,7 @@ import traceback
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -284,11 +285,11 @@ def _at_fault_collision(world: World) -> bool:
 
 
 def source_digest(root: Path) -> str:
-    """Digest of the simbench, agents and scenarios sources (.py, .yaml, .xml) under root."""
+    """Digest of the simbench, agents and scenarios sources (.py, .yaml, .xml, .netccfg) under root."""
     digest = hashlib.sha256(__version__.encode())
     for package in ("simbench", "agents", "scenarios"):
         for path in sorted((root / package).rglob("*")):
-            if path.suffix in (".py", ".yaml", ".xml"):
+            if path.suffix in (".py", ".yaml", ".xml", ".netccfg"):
                 digest.update(str(path.relative_to(root)).encode())
                 digest.update(path.read_bytes())
     return digest.hexdigest()
@@ -301,7 +302,7 @@ def code_digest() -> str:
     The reference progress depends on the simulator, tracker and expert code, not only on
     the spec: a code change must not reuse references computed by older code.
     """
-    return source_digest(Path(__file__).resolve().parent.parent)
+    return source_digest(Path(str(resources.files("simbench"))).parent)  # a checkout, or site-packages
 
 
 def _reference_key(spec: ScenarioSpec, seed: int) -> Path:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -11,7 +12,8 @@ import yaml
 
 from simbench.errors import UserError, is_number
 
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+# The top-level `scenarios` package, installed with simbench (a folder on disk: netconvert reads its files).
+SCENARIO_DIR = Path(str(resources.files("scenarios")))
 BACKENDS = ("highway", "sumo")
 COMMANDS = ("left", "straight", "right", "random")
 

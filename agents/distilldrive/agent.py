@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -16,7 +17,7 @@ from simbench.errors import UserError
 if TYPE_CHECKING:
     import torch
 
-WEIGHTS = Path(__file__).resolve().parents[1] / "weights"
+WEIGHTS = Path(str(resources.files("agents") / "weights"))  # shipped as package data
 
 
 def load_weights(path: Path) -> tuple[dict, dict]:

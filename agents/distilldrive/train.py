@@ -29,8 +29,6 @@ from simbench.errors import UserError, is_number, make_folder
 from simbench.geometry import box_corners, boxes_overlap
 from simbench.observe.structured import STATUS_SPEED
 
-REPO = Path(__file__).resolve().parents[2]
-
 
 def load_config(path: Path) -> dict[str, Any]:
     try:
@@ -60,7 +58,7 @@ def _output_folders(config: dict[str, Any], config_path: Path, out: Path | None,
     run_dir = make_folder(
         Path(out or config.get("run_dir", default_run_dir)), "--out" if out else f"{config_path}: field 'run_dir'"
     )
-    make_folder((REPO / config["output"]).parent, f"{config_path}: field 'output'")
+    make_folder((Path(config["output"])).parent, f"{config_path}: field 'output'")
     return run_dir
 
 
@@ -154,7 +152,7 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
             )
         )
     if "init" in config:  # fine-tune an earlier round: its weights and (by default) its vocabulary
-        model = _warm_start(REPO / config["init"], model_cfg, str(config_path))
+        model = _warm_start(Path(config["init"]), model_cfg, str(config_path))
         if vocabulary != "init":
             model.planner.anchors.copy_(anchors)
     else:
@@ -210,7 +208,7 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
             progress.update(
                 task, advance=1, status=f"val L2@3s {row['val_l2_3s']:.2f} m, col {row['val_collision_rate']:.3f}"
             )
-    output = REPO / config["output"]
+    output = Path(config["output"])
     save_weights(
         model, output, metadata | {"epoch": int(config["epochs"]) - 1, "train_time_s": time.perf_counter() - started}
     )
@@ -310,7 +308,7 @@ def train_ego_mlp(config_path: Path, out: Path | None = None) -> None:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    output = REPO / config["output"]
+    output = Path(config["output"])
     save_weights(
         model,
         output,

@@ -1,0 +1,5 @@
+"""``python -m simbench``: the same command line as ``simbench``."""
+
+from simbench.cli import main
+
+main()
