@@ -18,32 +18,21 @@ import json
 import time
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import gymnasium as gym
 import numpy as np
-import yaml
+from pydantic import Field, NonNegativeFloat, NonNegativeInt, PositiveFloat, PositiveInt
 
 from simbench.agent import Agent, AgentInput
 from simbench.control import Control
 from simbench.errors import UserError, make_folder
+from simbench.recipe import Recipe, load_config
 
 WEIGHTS = Path(str(resources.files("agents") / "weights" / "ppo.safetensors"))  # shipped as package data
 ACCEL_RANGE = (-5.0, 2.0)  # m/s^2; the top is inside the comfort bound (2.4)
 MAX_STEER = 0.05  # rad
 NORMALISED_KEYS = ("agents", "lanes", "status")  # the Box parts of the observation; masks and command stay raw
-CONFIG_KEYS = {
-    "scenarios",
-    "total_timesteps",
-    "n_envs",
-    "vec_env",
-    "seed",
-    "ppo",
-    "policy",
-    "clip_obs",
-    "progress_bar",
-    "out",
-}
 
 
 class ScaledControl(gym.ActionWrapper):
@@ -139,20 +128,40 @@ class PPOAgent(Agent):
         return Control(*to_control(action))
 
 
-def _read_config(config_path: Path) -> dict[str, Any]:
-    try:
-        config = yaml.safe_load(Path(config_path).read_text()) or {}
-    except yaml.YAMLError as error:
-        raise UserError(f"{config_path}: not valid YAML: {error}") from None
-    unknown = set(config) - CONFIG_KEYS
-    if unknown:
-        raise UserError(f"{config_path}: unknown keys {sorted(unknown)}; valid: {sorted(CONFIG_KEYS)}")
-    for key in ("scenarios", "total_timesteps"):
-        if key not in config:
-            raise UserError(f"{config_path}: missing '{key}'")
-    if config.get("vec_env", "subproc") not in ("subproc", "dummy"):
-        raise UserError(f"{config_path}: vec_env must be 'subproc' or 'dummy'")
-    return config
+class PPOSettings(Recipe):
+    """The `ppo` section: stable-baselines3 PPO arguments (those not given keep SB3's defaults)."""
+
+    learning_rate: PositiveFloat = 3e-4
+    n_steps: Annotated[int, Field(ge=2)] = 2048  # per env
+    batch_size: Annotated[int, Field(ge=2)] = 64
+    n_epochs: PositiveInt = 10
+    gamma: Annotated[float, Field(ge=0, le=1)] = 0.99
+    gae_lambda: Annotated[float, Field(ge=0, le=1)] = 0.95
+    clip_range: PositiveFloat = 0.2
+    ent_coef: NonNegativeFloat = 0.0
+    vf_coef: NonNegativeFloat = 0.5
+    max_grad_norm: PositiveFloat = 0.5
+
+
+class PolicySettings(Recipe):
+    net_arch: list[PositiveInt] = [64, 64]
+    activation: Literal["Tanh", "ReLU", "ELU", "GELU", "SiLU"] = "Tanh"  # a torch.nn activation
+    log_std_init: float = -2.0
+
+
+class PPORecipe(Recipe):
+    """configs/ppo.yaml."""
+
+    scenarios: Annotated[list[str], Field(min_length=1)]  # env k trains on scenarios[k % len(scenarios)]
+    total_timesteps: PositiveInt
+    n_envs: PositiveInt = 2
+    vec_env: Literal["subproc", "dummy"] = "subproc"  # dummy: all envs in this process (highway-env only)
+    seed: NonNegativeInt = 0
+    clip_obs: PositiveFloat = 10.0
+    progress_bar: bool = True
+    policy: PolicySettings = PolicySettings()
+    ppo: PPOSettings = PPOSettings()
+    out: str = "agents/weights"  # relative to the current folder
 
 
 def train(config_path: Path, out_dir: Path | None) -> None:
@@ -168,25 +177,25 @@ def train(config_path: Path, out_dir: Path | None) -> None:
 
     from simbench.scenario import load_scenario
 
-    config = _read_config(config_path)
-    progress_bar = bool(config.get("progress_bar", True))
-    if progress_bar and importlib.util.find_spec("tqdm") is None:
+    recipe = load_config(PPORecipe, config_path)
+    if recipe.progress_bar and importlib.util.find_spec("tqdm") is None:
         raise UserError(
             f"{config_path}: field 'progress_bar': needs tqdm: pip install 'simbench[progress]', or set it false"
         )
     torch.set_num_threads(1)  # the net is small: more threads only contend with the env workers for the cores
-    scenarios = list(config["scenarios"])
+    scenarios = recipe.scenarios
     for scenario in scenarios:
         load_scenario(scenario)  # a bad name fails here, with the valid names
-    out = Path(out_dir or config.get("out", "agents/weights"))
+    out = Path(out_dir or recipe.out)
     make_folder(out, "--out")
-    n_envs, seed = int(config.get("n_envs", 2)), int(config.get("seed", 0))
+    n_envs, seed = recipe.n_envs, recipe.seed
     factories = [functools.partial(_make_env, scenarios[k % len(scenarios)]) for k in range(n_envs)]
-    vec_cls = SubprocVecEnv if config.get("vec_env", "subproc") == "subproc" else DummyVecEnv
-    clip_obs = float(config.get("clip_obs", 10.0))
+    vec_cls = SubprocVecEnv if recipe.vec_env == "subproc" else DummyVecEnv
+    clip_obs = recipe.clip_obs
     env = VecNormalize(VecMonitor(vec_cls(factories)), norm_obs_keys=list(NORMALISED_KEYS), clip_obs=clip_obs)
     env.seed(seed)
-    policy_config = {"net_arch": [64, 64], "activation": "Tanh", "log_std_init": -2.0, **config.get("policy", {})}
+    policy_config = recipe.policy.model_dump()
+    ppo_settings = recipe.ppo.model_dump(exclude_unset=True)
     model = PPO(
         "MultiInputPolicy",
         env,
@@ -198,12 +207,12 @@ def train(config_path: Path, out_dir: Path | None) -> None:
             activation_fn=getattr(torch.nn, policy_config["activation"]),
             log_std_init=policy_config["log_std_init"],
         ),
-        **config.get("ppo", {}),
+        **ppo_settings,
     )
     model.set_logger(Logger(folder=None, output_formats=[CSVOutputFormat(str(out / "ppo-log.csv"))]))
     started = time.perf_counter()
     try:
-        model.learn(total_timesteps=int(config["total_timesteps"]), progress_bar=progress_bar)
+        model.learn(total_timesteps=recipe.total_timesteps, progress_bar=recipe.progress_bar)
     finally:
         env.close()
     wall_s = time.perf_counter() - started
@@ -224,7 +233,7 @@ def train(config_path: Path, out_dir: Path | None) -> None:
         "n_envs": n_envs,
         "vec_env": vec_cls.__name__,
         "seed": seed,
-        "ppo": config.get("ppo", {}),
+        "ppo": ppo_settings,
         "train_wall_s": round(wall_s, 1),
         "stable_baselines3": stable_baselines3.__version__,
         "torch": torch.__version__,

@@ -8,8 +8,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from simbench.config import load_yaml
 from simbench.errors import UserError, is_number
 
 # The top-level `scenarios` package, installed with simbench (a folder on disk: netconvert reads its files).
@@ -120,8 +119,4 @@ def load_scenario(name_or_path: str) -> ScenarioSpec:
             raise UserError(
                 f"unknown scenario '{name_or_path}'. Valid names: {', '.join(builtin)}; or pass a path to a .yaml file."
             )
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as error:
-        raise UserError(f"{path}: not valid YAML: {error}") from None
-    return spec_from_dict(data, str(path))
+    return spec_from_dict(load_yaml(path), str(path))

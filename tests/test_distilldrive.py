@@ -224,36 +224,30 @@ def test_frame_weight_scales_only_its_frames(classification, field, mark_first_t
 
 
 @pytest.mark.parametrize(
-    ("loss", "message"),
-    [
-        ({"braking_frame_weight": "four"}, "braking_frame_weight: expected a finite number >= 0"),
-        ({"braking_frame_weight": float("nan")}, "braking_frame_weight: expected a finite number >= 0"),
-        ({"braking_frame_weight": 0}, "braking_frame_weight: must be > 0"),
-        ({"launch_frame_weight": 0}, "launch_frame_weight: must be > 0"),
-        ({"rl_weight": -1.0}, "rl_weight: expected a finite number >= 0"),
-        ({"classification": "ce"}, "classification: expected 'kl' or 'focal'"),
-    ],
-)
-def test_bad_loss_values_are_user_errors_naming_the_field(tmp_path, loss, message):
-    from agents.distilldrive.train import train_teacher
-
-    config = {"data": [], "output": str(tmp_path / "t.safetensors"), "epochs": 1, "batch_size": 8, "seed": 0}
-    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(config | {"loss": loss}))
-    with pytest.raises(UserError, match=f"section 'loss': {message}"):
-        train_teacher(tmp_path / "bad.yaml", tmp_path / "run")
-
-
-@pytest.mark.parametrize(
     ("fields", "message"),
     [
-        ({"vocabulary": "stop"}, "field 'vocabulary': 'stop' is not one of init, kmeans, standstill"),
-        ({"vocabulary": "init"}, "field 'vocabulary': 'init' needs an 'init' weights file"),
-        ({"history_dropout": 1.0}, r"field 'history_dropout': expected a number in \[0, 1\)"),
-        ({"history_dropout": -0.1}, r"field 'history_dropout': expected a number in \[0, 1\)"),
-        ({"history_dropout": "half"}, r"field 'history_dropout': expected a number in \[0, 1\)"),
+        (
+            {"loss": {"braking_frame_weight": "four"}},
+            "loss.braking_frame_weight.: Input should be a valid number",
+        ),
+        (
+            {"loss": {"braking_frame_weight": float("nan")}},
+            "loss.braking_frame_weight.: Input should be a finite",
+        ),
+        ({"loss": {"braking_frame_weight": 0}}, "field 'loss.braking_frame_weight': Input should be greater than 0"),
+        ({"loss": {"launch_frame_weight": 0}}, "field 'loss.launch_frame_weight': Input should be greater than 0"),
+        ({"loss": {"rl_weight": -1.0}}, "field 'loss.rl_weight': Input should be greater than or equal to 0"),
+        ({"loss": {"classification": "ce"}}, "field 'loss.classification': Input should be 'kl' or 'focal'"),
+        ({"model": {"dim": 30, "heads": 4}}, r"field 'model': dim \(30\) must be a multiple of heads \(4\)"),
+        ({"vocabulary": "stop"}, "field 'vocabulary': Input should be 'init', 'kmeans' or 'standstill', got 'stop'"),
+        ({"vocabulary": "init"}, "vocabulary: 'init' needs an 'init' weights file"),
+        ({"history_dropout": 1.0}, "field 'history_dropout': Input should be less than 1"),
+        ({"history_dropout": -0.1}, "field 'history_dropout': Input should be greater than or equal to 0"),
+        ({"history_dropout": "half"}, "field 'history_dropout': Input should be a valid number, got 'half'"),
+        ({"history_dropuot": 0.5}, "field 'history_dropuot': unknown key; valid keys here: .*history_dropout"),
     ],
 )
-def test_bad_top_level_fields_are_user_errors_before_any_work(tmp_path, fields, message):
+def test_bad_fields_are_user_errors_before_any_work(tmp_path, fields, message):
     from agents.distilldrive.train import train_teacher
 
     config = {"data": [], "output": str(tmp_path / "t.safetensors"), "epochs": 1, "batch_size": 8, "seed": 0}

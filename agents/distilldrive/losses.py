@@ -2,16 +2,17 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import Annotated, Literal
 
 import torch
+from pydantic import ConfigDict, Field, NonNegativeFloat, PositiveFloat
+from pydantic.dataclasses import dataclass
 from torch import nn
 from torch.nn import functional as F
 
 from agents.distilldrive.model import STATUS_SCALE
 from agents.distilldrive.vocab import MODES_PER_COMMAND
 from simbench.control import PLAN_DT, PLAN_STEPS
-from simbench.errors import is_number
 from simbench.observe.structured import STATUS_DIM, STATUS_SPEED
 
 BRAKING_SHARE = 0.8  # a plan brakes when it covers under this share of the distance at constant speed
@@ -19,36 +20,19 @@ LAUNCH_SPEED = 0.5  # m/s: an ego slower than this is standing
 LAUNCH_DISTANCE = 3.0  # m: a plan from standing launches when it moves at least this far in its 4 s
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=ConfigDict(extra="forbid", allow_inf_nan=False))
 class LossConfig:
-    trajectory_weight: float = 2.0
-    status_weight: float = 3.0
-    classification_weight: float = 0.5
-    classification: str = "kl"  # "kl" (0.9 / 0.05 soft labels) or "focal" (hard labels)
-    rl_weight: float = 1.0  # 0 switches RL status optimisation off
-    gamma: float = 0.95
-    speed_range: tuple[float, float] = (0.0, 30.0)
-    braking_frame_weight: float = 1.0  # trajectory and mode loss weight of frames where the expert brakes
-    launch_frame_weight: float = 1.0  # the same for frames where the expert drives off from standing
+    """The `loss` section of a teacher recipe (validated by pydantic, also when built in code)."""
 
-    def __post_init__(self) -> None:
-        if self.classification not in ("kl", "focal"):
-            raise ValueError(f"classification: expected 'kl' or 'focal', got {self.classification!r}")
-        for name in (
-            "trajectory_weight",
-            "status_weight",
-            "classification_weight",
-            "rl_weight",
-            "gamma",
-            "braking_frame_weight",
-            "launch_frame_weight",
-        ):
-            value = getattr(self, name)
-            if not is_number(value) or value < 0:
-                raise ValueError(f"{name}: expected a finite number >= 0, got {value!r}")
-        for name in ("braking_frame_weight", "launch_frame_weight"):
-            if getattr(self, name) == 0:
-                raise ValueError(f"{name}: must be > 0 (1 weighs every frame the same)")
+    trajectory_weight: NonNegativeFloat = 2.0
+    status_weight: NonNegativeFloat = 3.0
+    classification_weight: NonNegativeFloat = 0.5
+    classification: Literal["kl", "focal"] = "kl"  # "kl" (0.9 / 0.05 soft labels) or "focal" (hard labels)
+    rl_weight: NonNegativeFloat = 1.0  # 0 switches RL status optimisation off
+    gamma: Annotated[float, Field(ge=0, le=1)] = 0.95
+    speed_range: tuple[NonNegativeFloat, PositiveFloat] = (0.0, 30.0)
+    braking_frame_weight: PositiveFloat = 1.0  # trajectory and mode loss weight of frames where the expert brakes
+    launch_frame_weight: PositiveFloat = 1.0  # the same for frames where the expert drives off from standing
 
 
 def plan_brakes(plan: torch.Tensor, speed: torch.Tensor) -> torch.Tensor:

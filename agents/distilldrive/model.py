@@ -7,9 +7,10 @@ Shapes (B = batch): agents [B, N_A, T, 9], lanes [B, N_L, N_P, 8], ego history [
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import torch
+from pydantic import ConfigDict, PositiveInt
+from pydantic.dataclasses import dataclass
 from torch import nn
 
 from simbench.observe.structured import AGENT_FEATURES, EGO_HISTORY_FEATURES, LANE_FEATURES, STATUS_DIM
@@ -21,16 +22,22 @@ EGO_SCALE = torch.tensor([1 / 50, 1 / 50, 1, 1, 1 / 30, 1])
 STATUS_SCALE = torch.tensor([3.0, 3.0, 1, 1, 1, 0.5, 30.0, 1, 1, 0.5])  # targets are predicted / these
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=ConfigDict(extra="forbid"))
 class TeacherConfig:
-    dim: int = 64
-    heads: int = 4
-    decoder_layers: int = 2
-    agent_layers: int = 1
-    lane_types: int = 3
-    modes: int = 18
-    steps: int = 8
-    sine_frequencies: int = 8
+    """The `model` section of a teacher recipe; stored in the weights file to rebuild the network."""
+
+    dim: PositiveInt = 64
+    heads: PositiveInt = 4
+    decoder_layers: PositiveInt = 2
+    agent_layers: PositiveInt = 1
+    lane_types: PositiveInt = 3
+    modes: PositiveInt = 18
+    steps: PositiveInt = 8
+    sine_frequencies: PositiveInt = 8
+
+    def __post_init__(self) -> None:
+        if self.dim % self.heads:
+            raise ValueError(f"dim ({self.dim}) must be a multiple of heads ({self.heads})")
 
 
 def sine_embedding(x: torch.Tensor, frequencies: int) -> torch.Tensor:

@@ -9,13 +9,12 @@ import csv
 import json
 import random
 import time
-from dataclasses import asdict, fields
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
-import yaml
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from safetensors.torch import save_file
 from torch.utils.data import DataLoader
@@ -24,41 +23,22 @@ from agents.distilldrive.agent import load_model
 from agents.distilldrive.data import FrameDataset, oversample, split_roots
 from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss, plan_brakes, plan_launches
 from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
-from agents.distilldrive.vocab import VOCABULARIES, build_vocabulary, command_modes
-from simbench.errors import UserError, is_number, make_folder
+from agents.distilldrive.recipes import EgoMLPRecipe, TeacherRecipe, TrainingRecipe
+from agents.distilldrive.vocab import build_vocabulary, command_modes
+from simbench.config import load_yaml
+from simbench.errors import UserError, make_folder
 from simbench.geometry import box_corners, boxes_overlap
 from simbench.observe.structured import STATUS_SPEED
+from simbench.recipe import validate_config
 
 
-def load_config(path: Path) -> dict[str, Any]:
-    try:
-        config = yaml.safe_load(Path(path).read_text())
-    except yaml.YAMLError as error:
-        raise UserError(f"{path}: not valid YAML: {error}") from None
-    for key in ("data", "output", "epochs", "batch_size", "seed"):
-        if key not in config:
-            raise UserError(f"{path}: field '{key}': missing (required)")
-    return config
-
-
-def _dataclass_from(cls, values: dict[str, Any], source: str, section: str):
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(values) - known)
-    if unknown:
-        raise UserError(f"{source}: section '{section}': unknown key(s) {', '.join(unknown)}; valid: {sorted(known)}")
-    try:
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
-    except ValueError as error:
-        raise UserError(f"{source}: section '{section}': {error}") from None
-
-
-def _output_folders(config: dict[str, Any], config_path: Path, out: Path | None, default_run_dir: str) -> Path:
+def _output_folders(recipe: TrainingRecipe, config_path: Path, out: Path | None, default_run_dir: str) -> Path:
     """Create the run folder (log, checkpoints) and the output weights' folder before any work, so that a
     path that cannot be written fails at once rather than after training; returns the run folder."""
     run_dir = make_folder(
-        Path(out or config.get("run_dir", default_run_dir)), "--out" if out else f"{config_path}: field 'run_dir'"
+        Path(out or recipe.run_dir or default_run_dir), "--out" if out else f"{config_path}: field 'run_dir'"
     )
-    make_folder((Path(config["output"])).parent, f"{config_path}: field 'output'")
+    make_folder(Path(recipe.output).parent, f"{config_path}: field 'output'")
     return run_dir
 
 
@@ -123,21 +103,17 @@ def save_weights(module: torch.nn.Module, path: Path, metadata: dict[str, Any]) 
 
 def train_teacher(config_path: Path, out: Path | None = None) -> None:
     # -- config -----------------------------------------------------------------------------------
-    config = load_config(config_path)
-    model_cfg = _dataclass_from(TeacherConfig, config.get("model", {}), str(config_path), "model")
-    loss_cfg = _dataclass_from(LossConfig, config.get("loss", {}), str(config_path), "loss")
-    vocabulary = _vocabulary_kind(config, str(config_path))
-    history_dropout = _history_dropout(config, str(config_path))
-    run_dir = _output_folders(config, config_path, out, "runs/teacher")
-    generator = seed_everything(int(config["seed"]))
-    torch.set_num_threads(int(config.get("threads", 2)))
+    config = load_yaml(config_path)  # recorded in the weights as written
+    recipe = validate_config(TeacherRecipe, config, str(config_path))
+    model_cfg, loss_cfg, vocabulary = recipe.model, recipe.loss, recipe.vocabulary_kind
+    run_dir = _output_folders(recipe, config_path, out, "runs/teacher")
+    generator = seed_everything(recipe.seed)
+    torch.set_num_threads(recipe.threads)
 
     # -- data and vocabulary ----------------------------------------------------------------------
-    train_paths, val_paths = split_roots(
-        config["data"], float(config.get("validation_share", 0.1)), config.get("scenarios")
-    )
-    train_paths = oversample(train_paths, config.get("oversample", {}), str(config_path))
-    train_set = FrameDataset(train_paths, recovery_data=bool(config.get("recovery_data", True)))
+    train_paths, val_paths = split_roots(recipe.data, recipe.validation_share, recipe.scenarios)
+    train_paths = oversample(train_paths, recipe.oversample, str(config_path))
+    train_set = FrameDataset(train_paths, recovery_data=recipe.recovery_data)
     val_set = FrameDataset(val_paths)
     print(f"train {len(train_set)} frames ({len(train_paths)} episodes), val {len(val_set)} frames")
 
@@ -147,21 +123,21 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
             build_vocabulary(
                 train_set.tensors["expert_plan"].numpy(),
                 train_set.tensors["command"].numpy(),
-                int(config["seed"]),
+                recipe.seed,
                 vocabulary,
             )
         )
-    if "init" in config:  # fine-tune an earlier round: its weights and (by default) its vocabulary
-        model = _warm_start(Path(config["init"]), model_cfg, str(config_path))
+    if recipe.init:  # fine-tune an earlier round: its weights and (by default) its vocabulary
+        model = _warm_start(Path(recipe.init), model_cfg, str(config_path))
         if vocabulary != "init":
             model.planner.anchors.copy_(anchors)
     else:
         model = Teacher(model_cfg, anchors)
     qnets = StatusQNetworks() if loss_cfg.rl_weight > 0 else None
     params = list(model.parameters()) + (list(qnets.parameters()) if qnets else [])
-    optimizer = torch.optim.AdamW(params, lr=float(config.get("lr", 1e-3)), weight_decay=1e-4)
-    steps = int(config["epochs"]) * (len(train_set) // int(config["batch_size"]) + 1)
-    scheduler = torch.optim.lr_scheduler.OneCycleLR(optimizer, float(config.get("lr", 1e-3)), total_steps=steps)
+    optimizer = torch.optim.AdamW(params, lr=recipe.lr, weight_decay=1e-4)
+    steps = recipe.epochs * (len(train_set) // recipe.batch_size + 1)
+    scheduler = torch.optim.lr_scheduler.OneCycleLR(optimizer, recipe.lr, total_steps=steps)
     metadata = {
         "kind": "teacher",
         "model": asdict(model_cfg),
@@ -174,12 +150,12 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
     log_path = run_dir / "log.csv"
     best_l2, started, rows = np.inf, time.perf_counter(), []
     with _progress() as progress:
-        task = progress.add_task("teacher", total=int(config["epochs"]), status="")
-        for epoch in range(int(config["epochs"])):
+        task = progress.add_task("teacher", total=recipe.epochs, status="")
+        for epoch in range(recipe.epochs):
             model.train()
             sums: dict[str, float] = {}
-            for batch in _loader(train_set, int(config["batch_size"]), True, generator):
-                batch["ego_history"] = drop_past_motion(batch["ego_history"], history_dropout, generator)
+            for batch in _loader(train_set, recipe.batch_size, True, generator):
+                batch["ego_history"] = drop_past_motion(batch["ego_history"], recipe.history_dropout, generator)
                 out = model(batch)
                 loss, best, terms = imitation_loss(out, batch, model.planner.anchors, loss_cfg)
                 if qnets is not None:
@@ -208,30 +184,9 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
             progress.update(
                 task, advance=1, status=f"val L2@3s {row['val_l2_3s']:.2f} m, col {row['val_collision_rate']:.3f}"
             )
-    output = Path(config["output"])
-    save_weights(
-        model, output, metadata | {"epoch": int(config["epochs"]) - 1, "train_time_s": time.perf_counter() - started}
-    )
+    output = Path(recipe.output)
+    save_weights(model, output, metadata | {"epoch": recipe.epochs - 1, "train_time_s": time.perf_counter() - started})
     print(f"wrote {output} after {time.perf_counter() - started:.0f} s; log {log_path}")
-
-
-def _vocabulary_kind(config: dict[str, Any], source: str) -> str:
-    """The config's `vocabulary`: `init` (the init weights' anchors; the default with `init`) or how to
-    build one from the training split (`kmeans`, the default without `init`, or `standstill`)."""
-    kind = config.get("vocabulary", "init" if "init" in config else "kmeans")
-    if kind not in ("init", *VOCABULARIES):
-        raise UserError(f"{source}: field 'vocabulary': {kind!r} is not one of init, {', '.join(VOCABULARIES)}")
-    if kind == "init" and "init" not in config:
-        raise UserError(f"{source}: field 'vocabulary': 'init' needs an 'init' weights file to take it from")
-    return kind
-
-
-def _history_dropout(config: dict[str, Any], source: str) -> float:
-    """The config's `history_dropout`: the share of training frames whose past ego frames are hidden (0 = none)."""
-    share = config.get("history_dropout", 0.0)
-    if not is_number(share) or not 0 <= share < 1:
-        raise UserError(f"{source}: field 'history_dropout': expected a number in [0, 1), got {share!r}")
-    return float(share)
 
 
 def drop_past_motion(history: torch.Tensor, share: float, generator: torch.Generator) -> torch.Tensor:
@@ -276,21 +231,20 @@ def evaluate_teacher(model: Teacher, dataset: FrameDataset, loss_cfg: LossConfig
 
 
 def train_ego_mlp(config_path: Path, out: Path | None = None) -> None:
-    config = load_config(config_path)
-    run_dir = _output_folders(config, config_path, out, "runs/ego-mlp")
-    generator = seed_everything(int(config["seed"]))
-    train_paths, val_paths = split_roots(
-        config["data"], float(config.get("validation_share", 0.1)), config.get("scenarios")
-    )
+    config = load_yaml(config_path)  # recorded in the weights as written
+    recipe = validate_config(EgoMLPRecipe, config, str(config_path))
+    run_dir = _output_folders(recipe, config_path, out, "runs/ego-mlp")
+    generator = seed_everything(recipe.seed)
+    train_paths, val_paths = split_roots(recipe.data, recipe.validation_share, recipe.scenarios)
     train_set, val_set = FrameDataset(train_paths), FrameDataset(val_paths)
-    model = EgoMLP(int(config.get("hidden", 128)))
-    optimizer = torch.optim.AdamW(model.parameters(), lr=float(config.get("lr", 1e-3)), weight_decay=1e-4)
+    model = EgoMLP(recipe.hidden)
+    optimizer = torch.optim.AdamW(model.parameters(), lr=recipe.lr, weight_decay=1e-4)
     started, rows = time.perf_counter(), []
     with _progress() as progress:
-        task = progress.add_task("ego-mlp", total=int(config["epochs"]), status="")
-        for epoch in range(int(config["epochs"])):
+        task = progress.add_task("ego-mlp", total=recipe.epochs, status="")
+        for epoch in range(recipe.epochs):
             model.train()
-            for batch in _loader(train_set, int(config["batch_size"]), True, generator):
+            for batch in _loader(train_set, recipe.batch_size, True, generator):
                 loss = torch.nn.functional.l1_loss(
                     model(batch["status"] / STATUS_SCALE, batch["command"]), batch["expert_plan"]
                 )
@@ -308,13 +262,13 @@ def train_ego_mlp(config_path: Path, out: Path | None = None) -> None:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    output = Path(config["output"])
+    output = Path(recipe.output)
     save_weights(
         model,
         output,
         {
             "kind": "ego-mlp",
-            "hidden": int(config.get("hidden", 128)),
+            "hidden": recipe.hidden,
             "config": config,
             "train_frames": len(train_set),
             "train_time_s": time.perf_counter() - started,

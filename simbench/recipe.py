@@ -1,0 +1,68 @@
+"""Strict validation of training recipes (YAML) into pydantic models.
+
+A recipe with a typo'd key, a wrong type or an out-of-range value must stop with the file and the field, not
+train silently with a default. Validation runs in pydantic's strict JSON mode: no coercion ("10" is not 10,
+`true` is not 1), while YAML lists still fill tuples and mappings fill nested sections.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import typing
+from pathlib import Path
+from typing import Any, TypeVar
+
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from simbench.config import load_yaml
+from simbench.errors import UserError
+
+M = TypeVar("M", bound=BaseModel)
+
+
+class Recipe(BaseModel):
+    """Base of a config file's model: unknown keys and non-finite numbers are errors."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+def load_config(model: type[M], path: str | Path) -> M:
+    """The YAML file at path validated as model; a UserError names the file and every bad field."""
+    return validate_config(model, load_yaml(path), str(path))
+
+
+def validate_config(model: type[M], data: Any, source: str) -> M:
+    if not isinstance(data, dict):
+        raise UserError(f"{source}: expected a mapping of fields, got {type(data).__name__}")
+    try:
+        return model.model_validate_json(json.dumps(data, default=str), strict=True)
+    except ValidationError as error:
+        problems = [_describe(model, issue) for issue in error.errors(include_url=False)]
+        raise UserError(f"{source}: " + "; ".join(problems)) from None
+
+
+def _describe(model: type, issue: dict[str, Any]) -> str:
+    location = [part for part in issue["loc"] if not isinstance(part, str) or not part.startswith("function-")]
+    field = ".".join(str(part) for part in location) or "<top level>"
+    message = issue["msg"].removeprefix("Value error, ")
+    if issue["type"] in ("extra_forbidden", "unexpected_keyword_argument"):
+        valid = _fields(model, [p for p in location[:-1] if isinstance(p, str)])
+        message = "unknown key" + (f"; valid keys here: {', '.join(valid)}" if valid else "")
+    elif issue["type"] == "missing":
+        message = "missing (required)"
+    elif "input" in issue and not isinstance(issue["input"], dict):
+        message += f", got {issue['input']!r}"
+    return f"field '{field}': {message}"
+
+
+def _fields(model: Any, path: list[str]) -> list[str]:
+    """The valid keys of the section at path (a pydantic model or dataclass), [] where it cannot tell."""
+    for name in path:
+        hints = typing.get_type_hints(model) if isinstance(model, type) else {}
+        model = hints.get(name)
+    if isinstance(model, type) and issubclass(model, BaseModel):
+        return sorted(model.model_fields)
+    if dataclasses.is_dataclass(model):
+        return sorted(f.name for f in dataclasses.fields(model))
+    return []

@@ -1,0 +1,60 @@
+"""Training recipes are strict: every shipped one loads, and a typo'd key, a wrong type or an out-of-range value
+stops `simbench train` with exit 2, naming the file and the field, before any work."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from simbench.recipe import load_config
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+
+
+def trainer_of(config: Path) -> str:
+    return "ppo" if config.stem == "ppo" else "ego-mlp" if config.stem == "ego-mlp" else "teacher"
+
+
+def recipe_of(trainer: str) -> type:
+    from agents.distilldrive.recipes import EgoMLPRecipe, TeacherRecipe
+    from agents.ppo import PPORecipe
+
+    return {"teacher": TeacherRecipe, "ego-mlp": EgoMLPRecipe, "ppo": PPORecipe}[trainer]
+
+
+@pytest.mark.parametrize("config", sorted(CONFIGS.glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_shipped_recipe_loads(config):
+    recipe = load_config(recipe_of(trainer_of(config)), config)
+    assert recipe.model_dump(exclude_unset=True).keys() == yaml.safe_load(config.read_text()).keys()
+
+
+@pytest.mark.parametrize(
+    "recipe, change, field, words",
+    [
+        ("teacher", {"history_dropuot": 0.5}, "history_dropuot", "unknown key"),
+        ("teacher", {"epochs": "10"}, "epochs", "valid integer"),
+        ("teacher", {"validation_share": 1.5}, "validation_share", "less than 1"),
+        ("teacher", {"loss": {"gamma": 2.0}}, "loss.gamma", "less than or equal to 1"),
+        ("ego-mlp", {"hidden": 0}, "hidden", "greater than 0"),
+        ("ppo", {"ppo": {"learning_rat": 0.1}}, "ppo.learning_rat", "unknown key"),
+        ("ppo", {"n_envs": 1.5}, "n_envs", "valid integer"),
+        ("ppo", {"vec_env": "ray"}, "vec_env", "'subproc' or 'dummy'"),
+    ],
+)
+def test_a_bad_field_exits_2_naming_the_file_and_the_field(tmp_path, recipe, change, field, words):
+    config = yaml.safe_load((CONFIGS / f"{recipe}.yaml").read_text()) | change
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(config))
+    out = tmp_path / "out"
+    result = subprocess.run(
+        [sys.executable, "-m", "simbench", "train", recipe, "-c", str(path), "--out", str(out)],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 2, result.stderr
+    assert f"{path}: field '{field}'" in result.stderr and words in result.stderr, result.stderr
+    assert "Traceback" not in result.stderr and not out.exists()
