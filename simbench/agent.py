@@ -81,9 +81,13 @@ def load_agent_class(name: str) -> type[Agent]:
         cls = _import(name)
     else:
         raise UserError(f"unknown agent '{name}'. Valid names: {', '.join(sorted(registry))}; or pass 'module:Class'.")
-    if not (inspect.isclass(cls) and callable(getattr(cls, "act", None))):
+    if not inspect.isclass(cls):
+        raise UserError(f"'{name}' is not an agent class but a {type(cls).__name__} (see simbench.agent.Agent)")
+    missing = [method for method in ("reset", "act") if not callable(getattr(cls, method, None))]
+    if not issubclass(cls, Agent) and missing:
         raise UserError(
-            f"'{name}' is not an agent class: it needs an act(observation) method (see simbench.agent.Agent)"
+            f"'{name}' is not an agent class: it neither subclasses simbench.agent.Agent nor has "
+            f"{' and '.join(f'{m}()' for m in missing)}; an agent needs reset(scenario, seed) and act(observation)"
         )
     inputs = set(getattr(cls, "inputs", {"status"}))
     if not inputs <= INPUTS:

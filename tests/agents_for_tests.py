@@ -61,6 +61,15 @@ class DuckTypedAgent:
         return _straight(observation)
 
 
+class ActOnlyAgent:
+    """Neither an Agent subclass nor a full agent: it has no reset()."""
+
+    inputs = frozenset({"status"})
+
+    def act(self, observation: AgentInput) -> Plan:
+        return _straight(observation)
+
+
 class InfAgent(Agent):
     inputs = frozenset({"status"})
 

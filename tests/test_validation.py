@@ -121,13 +121,22 @@ def test_an_agent_name_that_is_neither_registered_nor_module_class_is_refused(na
         ("simbench.runner:run_episode", "is not an agent class"),
         ("simbench.runner:REFERENCE_AGENT", "is not an agent class"),
         ("tests.agents_for_tests:Missing", "has no class 'Missing'"),
+        ("tests.agents_for_tests:ActOnlyAgent", "neither subclasses simbench.agent.Agent nor has reset()"),
         ("no_such_module_xyz:Agent", "cannot import module"),
     ],
 )
 def test_cli_refuses_module_class_that_is_not_an_agent(tmp_path, target, words):
     result = _cli("run", "--agent", target, "--scenario", "tests/data/merge-short.yaml", "--out", str(tmp_path / "r"))
     assert result.returncode == 2 and words in result.stderr, result.stderr
-    assert "Traceback" not in result.stderr
+    assert "Traceback" not in result.stderr and not (tmp_path / "r").exists()  # refused before any episode
+
+
+def test_a_duck_typed_agent_with_reset_and_act_is_accepted_and_one_without_reset_is_not():
+    from tests.agents_for_tests import DuckTypedAgent
+
+    assert load_agent_class("tests.agents_for_tests:DuckTypedAgent") is DuckTypedAgent
+    with pytest.raises(UserError, match=r"nor has reset\(\)"):
+        load_agent_class("tests.agents_for_tests:ActOnlyAgent")
 
 
 # -- checkpoints load without executing code ---------------------------------------------------------------
