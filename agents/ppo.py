@@ -175,6 +175,7 @@ def train(config_path: Path, out_dir: Path | None) -> None:
     from stable_baselines3.common.logger import CSVOutputFormat, Logger
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
 
+    from simbench.backends import ONE_PER_PROCESS
     from simbench.scenario import load_scenario
 
     recipe = load_config(PPORecipe, config_path)
@@ -184,8 +185,12 @@ def train(config_path: Path, out_dir: Path | None) -> None:
         )
     torch.set_num_threads(1)  # the net is small: more threads only contend with the env workers for the cores
     scenarios = recipe.scenarios
-    for scenario in scenarios:
-        load_scenario(scenario)  # a bad name fails here, with the valid names
+    backends = {load_scenario(scenario).backend for scenario in scenarios}  # a bad name fails here
+    if recipe.vec_env == "dummy" and recipe.n_envs > 1 and backends & ONE_PER_PROCESS:
+        raise UserError(
+            f"{config_path}: field 'vec_env': {', '.join(sorted(backends & ONE_PER_PROCESS))} runs one simulation "
+            "per process, so n_envs > 1 needs 'subproc' (SubprocVecEnv)"
+        )
     out = Path(out_dir or recipe.out)
     make_folder(out, "--out")
     n_envs, seed = recipe.n_envs, recipe.seed

@@ -133,6 +133,11 @@ class SimbenchEnv(gym.Env):
         info = {"termination": self.loop.termination or ("off_road" if off_road else None)}
         return self._observation(), reward, bool(terminated), bool(truncated and not terminated), info
 
+    def close(self) -> None:
+        """Release the simulator (SUMO allows one live simulation per process)."""
+        self.loop.close()
+        super().close()
+
     def _reward(self, world: World) -> tuple[float, bool]:
         ego = world.ego
         off_road = not world.lanes.on_drivable_area(ego.corners()).all()

@@ -15,6 +15,7 @@ import signal
 import threading
 import time
 import traceback
+import weakref
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -26,7 +27,7 @@ import numpy as np
 
 from simbench import __version__
 from simbench.agent import Agent, AgentInput, make_agent
-from simbench.backends import Backend, make_backend
+from simbench.backends import ONE_PER_PROCESS, Backend, make_backend
 from simbench.control import Control, Plan, Tracker
 from simbench.errors import UserError
 from simbench.observe import BevRenderer, StructuredObserver, ego_status
@@ -55,27 +56,21 @@ class InvalidAction(Exception):
     """The agent returned something the harness cannot execute."""
 
 
-# One backend per scenario per worker process: highway-env scenes are slow to build and
-# libsumo allows a single simulation per process.
-_BACKENDS: dict[str, Backend] = {}
+# Loops mid-episode on a backend that allows one live simulation per process (libsumo): a second is refused.
+_EXCLUSIVE_LOOPS: weakref.WeakSet[ClosedLoop] = weakref.WeakSet()
 
 
-def _backend(spec: ScenarioSpec) -> Backend:
-    key = json.dumps(spec.to_dict(), sort_keys=True)
-    if key not in _BACKENDS:
-        for other in list(_BACKENDS):  # keep one live simulation per process
-            _BACKENDS.pop(other).close()
-        _BACKENDS[key] = make_backend(spec)
-    return _BACKENDS[key]
-
-
-def _drop_backend(spec: ScenarioSpec) -> None:
-    backend = _BACKENDS.pop(json.dumps(spec.to_dict(), sort_keys=True), None)
-    if backend is not None:
-        try:
-            backend.close()
-        except Exception:  # noqa: BLE001 - the simulator is already broken; a fresh one replaces it
-            pass
+def _claim_simulator(loop: ClosedLoop) -> None:
+    if loop.spec.backend not in ONE_PER_PROCESS:
+        return
+    for other in list(_EXCLUSIVE_LOOPS):
+        if other is not loop and other.backend is not None and not other.done:
+            raise UserError(
+                f"{loop.spec.name}: a {loop.spec.backend} simulation ({other.spec.name}) is already live in this "
+                f"process, and {loop.spec.backend} runs one per process: close the other env first, or give each "
+                "env its own process (stable_baselines3's SubprocVecEnv, or gymnasium's AsyncVectorEnv)"
+            )
+    _EXCLUSIVE_LOOPS.add(loop)
 
 
 def _validated(action: Any) -> Plan | Control:
@@ -154,19 +149,22 @@ class ClosedLoop:
 
     def __init__(self, spec: ScenarioSpec, inputs: frozenset[str]) -> None:
         self.spec = spec
-        self.inputs = inputs
-        self.structured = StructuredObserver() if "structured" in inputs else None
-        self.bev = BevRenderer() if "bev" in inputs else None
+        self.inputs = inputs  # may change between episodes (the runner's worker reuses one loop for every agent)
+        self.structured = StructuredObserver()
+        self.bev = BevRenderer()
+        self.backend: Backend | None = None  # built at the first reset, rebuilt after a simulator fault
         # Data collection injects noise into the executed control to record recoveries (None: clean).
         self.control_noise: Callable[[Control], Control] | None = None
 
     def reset(self, seed: int) -> World:
-        self.backend = _backend(self.spec)
+        _claim_simulator(self)
+        if self.backend is None:
+            self.backend = make_backend(self.spec)
         self.tracker = Tracker(self.spec.dt)
         try:
             world = self.backend.reset(seed)
         except Exception as error:
-            _drop_backend(self.spec)
+            self.close()
             raise SimulatorError(f"{type(error).__name__}: {error}") from error
         self.history: deque[World] = deque([world], maxlen=HISTORY_FRAMES)
         self.worlds, self.plans = [world], []
@@ -191,8 +189,8 @@ class ClosedLoop:
             status=ego_status(world),
             world=world if "world" in inputs else None,
             history=frames if "world" in inputs else None,
-            structured=self.structured(frames, self.spec.physics_hz) if self.structured else None,
-            bev=self.bev(frames, self.spec.physics_hz) if self.bev else None,
+            structured=self.structured(frames, self.spec.physics_hz) if "structured" in inputs else None,
+            bev=self.bev(frames, self.spec.physics_hz) if "bev" in inputs else None,
         )
 
     def fail(self, reason: str) -> None:
@@ -212,7 +210,7 @@ class ClosedLoop:
             try:
                 world = self.backend.step(control)
             except Exception as error:  # noqa: BLE001 - any simulator fault fails only this episode
-                _drop_backend(self.spec)
+                self.close()
                 self.fail(f"simulator_error: {type(error).__name__}: {error}")
                 return
             self.history.append(world)
@@ -226,9 +224,33 @@ class ClosedLoop:
             if self.done:
                 return
 
+    def close(self) -> None:
+        """Release the simulator (a later reset builds a new one)."""
+        backend, self.backend = self.backend, None
+        if backend is not None:
+            try:
+                backend.close()
+            except Exception:  # noqa: BLE001 - a broken simulator is dropped all the same
+                pass
+
     def trace(self, meta: dict[str, Any]) -> Trace:
         meta = dict(meta, termination=self.termination, failure=self.failure, dt=self.spec.dt)
         return Trace.from_worlds(self.worlds, self.plans, meta)
+
+
+_WORKER_LOOP: ClosedLoop | None = None
+
+
+def worker_loop(spec: ScenarioSpec, inputs: frozenset[str]) -> ClosedLoop:
+    """The runner's one loop per process, reused across its episodes: highway-env scenes are slow to build.
+    A different scenario closes the previous simulation first."""
+    global _WORKER_LOOP
+    if _WORKER_LOOP is None or _WORKER_LOOP.spec.to_dict() != spec.to_dict():
+        if _WORKER_LOOP is not None:
+            _WORKER_LOOP.close()
+        _WORKER_LOOP = ClosedLoop(spec, inputs)
+    _WORKER_LOOP.inputs = inputs
+    return _WORKER_LOOP
 
 
 class EpisodeRunner:
@@ -236,7 +258,7 @@ class EpisodeRunner:
 
     def __init__(self, agent: Agent, spec: ScenarioSpec, clock: PlanClock | None = None) -> None:
         self.agent = agent
-        self.loop = ClosedLoop(spec, agent.inputs)
+        self.loop = worker_loop(spec, agent.inputs)
         self.clock = clock or PlanClock(None)
 
     def run(self, seed: int, meta: dict[str, Any]) -> Trace:

@@ -90,3 +90,15 @@ def test_progress_bar_without_tqdm_names_the_extra(tmp_path):
     )
     assert result.returncode == 2 and "progress_bar" in result.stderr, result.stderr
     assert "pip install 'simbench[progress]'" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_several_sumo_envs_in_one_process_are_refused_before_training(tmp_path):
+    path = tmp_path / "ppo.yaml"
+    path.write_text("scenarios: [sumo-merge]\ntotal_timesteps: 10\nn_envs: 2\nvec_env: dummy\nprogress_bar: false\n")
+    result = subprocess.run(
+        [sys.executable, "-m", "simbench", "train", "ppo", "--config", str(path), "--out", str(tmp_path / "w")],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 2 and "field 'vec_env'" in result.stderr and "SubprocVecEnv" in result.stderr
+    assert "Traceback" not in result.stderr and not (tmp_path / "w").exists()

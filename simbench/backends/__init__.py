@@ -8,6 +8,8 @@ from simbench.control import Control
 from simbench.scenario import ScenarioSpec
 from simbench.world import World
 
+ONE_PER_PROCESS = frozenset({"sumo"})  # libsumo runs a single simulation per process
+
 
 class Backend(Protocol):
     """A simulator wrapped to produce Worlds. The ego is moved by the harness's bicycle model."""
