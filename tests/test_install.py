@@ -43,7 +43,9 @@ def installed(tmp_path_factory) -> tuple[Path, Path]:
 
 
 def _run(site: Path, cwd: Path, *command: str) -> subprocess.CompletedProcess:
-    env = dict(os.environ, PYTHONPATH=str(site), SIMBENCH_CACHE=str(cwd / "cache"))
+    """command from cwd with the installed copy first on the path, and no netconvert on PATH (an installation
+    needs none: the SUMO networks ship compiled)."""
+    env = dict(os.environ, PYTHONPATH=str(site), SIMBENCH_CACHE=str(cwd / "cache"), PATH="/usr/bin:/bin")
     return subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True)
 
 
@@ -53,6 +55,7 @@ def test_the_wheel_carries_scenarios_weights_and_type_markers_but_no_checkout_fi
     for expected in (
         "scenarios/merge.yaml",
         "scenarios/sumo/sumo-merge/merge.netccfg",
+        "scenarios/sumo/sumo-merge/sumo-merge.net.xml",
         "scenarios/sumo/sumo-intersection/intersection.nod.xml",
         "agents/weights/teacher.safetensors",
         "agents/weights/ppo.json",
@@ -85,6 +88,7 @@ def test_the_installed_copy_runs_episodes_from_another_folder(installed, tmp_pat
     assert listed.returncode == 0 and "sumo-merge" in listed.stdout and "teacher" in listed.stdout, listed.stderr
     assert _run(site, tmp_path, sys.executable, "-m", "simbench", "--help").returncode == 0
 
+    installed_files = sorted(site.rglob("*"))
     short_sumo = (ROOT / "scenarios" / "sumo-merge.yaml").read_text().replace("duration_s: 20", "duration_s: 4")
     (tmp_path / "sumo-short.yaml").write_text(short_sumo.replace("name: sumo-merge", "name: sumo-short"))
     shutil.copy(ROOT / "tests" / "data" / "merge-short.yaml", tmp_path)
@@ -95,4 +99,4 @@ def test_the_installed_copy_runs_episodes_from_another_folder(installed, tmp_pat
         assert result.returncode == 0, result.stderr
         assert "failed" not in result.stderr, result.stderr
     assert len((tmp_path / "results.jsonl").read_text().splitlines()) == 2
-    assert not any(site.rglob("*.net.xml")), "a compiled network was written into the installed package"
+    assert sorted(site.rglob("*")) == installed_files, "the runs wrote into the installed package"

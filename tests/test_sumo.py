@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -10,10 +11,12 @@ from pathlib import Path
 import libsumo
 import numpy as np
 import pytest
+import sumolib
 
 from simbench.backends import sumo
-from simbench.backends.sumo import EGO_ID, SumoBackend, network_file
+from simbench.backends.sumo import EGO_ID, SumoBackend, build_network, network_file
 from simbench.control import Control
+from simbench.errors import UserError
 from simbench.geometry import boxes_overlap
 from simbench.scenario import load_scenario
 from simbench.world import Command, EgoState, LaneType, Signal, World
@@ -70,10 +73,44 @@ def digest(prints: list[np.ndarray]) -> str:
     return hashlib.sha256(b"".join(p.astype(np.float64).tobytes() for p in prints)).hexdigest()
 
 
-def test_network_is_built_once_and_cached(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path))
+@pytest.mark.parametrize("map_name", ["sumo-merge", "sumo-intersection"])
+def test_shipped_networks_are_used_without_netconvert(map_name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    def no_build(*args: object, **kwargs: object) -> None:
+        raise AssertionError("netconvert ran although the shipped network matches its sources")
+
+    monkeypatch.setattr(sumo.subprocess, "run", no_build)
+    assert network_file(map_name) == sumo.NETWORK_DIR / map_name / f"{map_name}.net.xml"
+
+
+@pytest.mark.parametrize("map_name", ["sumo-merge", "sumo-intersection"])
+def test_shipped_networks_are_what_netconvert_builds_from_their_sources(map_name: str, tmp_path: Path) -> None:
+    if shutil.which(sumolib.checkBinary("netconvert")) is None:
+        pytest.skip("netconvert is not installed (pip install 'simbench[sumo-build]')")
+    build_network(map_name, tmp_path / "fresh.net.xml")
+    shipped = sumo.NETWORK_DIR / map_name / f"{map_name}.net.xml"
+    assert (tmp_path / "fresh.net.xml").read_text() == shipped.read_text(), (
+        f"refresh it: python -c \"from simbench.backends.sumo import *; build_network('{map_name}', "
+        f"NETWORK_DIR / '{map_name}' / '{map_name}.net.xml')\""
+    )
+
+
+@pytest.fixture
+def edited_sources(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A copy of the network sources with sumo-intersection's nodes edited (a comment: same road, new digest)."""
+    root = tmp_path / "networks"
+    shutil.copytree(sumo.NETWORK_DIR, root)
+    nodes = root / "sumo-intersection" / "intersection.nod.xml"
+    nodes.write_text(nodes.read_text() + "<!-- edited -->\n")
+    monkeypatch.setattr(sumo, "NETWORK_DIR", root)
+    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path / "cache"))
+    return tmp_path / "cache"
+
+
+def test_an_edited_network_is_built_once_into_the_cache(edited_sources: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    if shutil.which(sumolib.checkBinary("netconvert")) is None:
+        pytest.skip("netconvert is not installed (pip install 'simbench[sumo-build]')")
     path = network_file("sumo-intersection")
-    assert path.is_file() and path.is_relative_to(tmp_path)
+    assert path.is_file() and path.is_relative_to(edited_sources)
     assert "<tlLogic" in path.read_text()
     assert [p.name for p in path.parent.iterdir()] == [path.name]  # no temporary leftovers
 
@@ -82,6 +119,12 @@ def test_network_is_built_once_and_cached(tmp_path: Path, monkeypatch: pytest.Mo
 
     monkeypatch.setattr(sumo.subprocess, "run", no_rebuild)
     assert network_file("sumo-intersection") == path
+
+
+def test_rebuilding_without_netconvert_names_the_extra(edited_sources: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(sumo.sumolib, "checkBinary", lambda name: str(edited_sources / "no-such-netconvert"))
+    with pytest.raises(UserError, match=r"pip install 'simbench\[sumo-build\]'"):
+        network_file("sumo-intersection")
 
 
 def test_lane_map_covers_the_network(merge: SumoBackend, intersection: SumoBackend) -> None:

@@ -1,10 +1,11 @@
 """SUMO backend (libsumo): SUMO builds the road and drives the traffic; the harness drives the ego.
 
-Networks are plain XML under ``scenarios/sumo/<map>/`` (one ``.netccfg`` plus the files it names),
-compiled with netconvert on first use and cached outside the repository.  Traffic is planned in
-Python from a numpy generator seeded by the episode seed and SUMO runs with ``--seed``, so an episode
-is a pure function of (spec, seed).  The ego is a SUMO vehicle that SUMO never moves: every step the
-harness advances its bicycle model and places it with ``moveToXY``, so SUMO traffic reacts to it.
+Networks are plain XML under ``scenarios/sumo/<map>/`` (one ``.netccfg`` plus the files it names), shipped
+compiled beside them; an edited source is recompiled with netconvert on first use and cached outside the
+package.  Traffic is planned in Python from a numpy generator seeded by the episode seed and SUMO runs with
+``--seed``, so an episode is a pure function of (spec, seed).  The ego is a SUMO vehicle that SUMO never
+moves: every step the harness advances its bicycle model and places it with ``moveToXY``, so SUMO traffic
+reacts to it.
 """
 
 from __future__ import annotations
@@ -55,38 +56,72 @@ def cache_dir() -> Path:
     return Path(os.environ.get("SIMBENCH_CACHE", Path.home() / ".cache" / "simbench")).expanduser() / "sumo"
 
 
-def network_file(map_name: str) -> Path:
-    """The compiled network of a map, built on first use; keyed by a hash of the XML sources and
-    the SUMO version so an edited source or a new SUMO never reuses a stale build."""
+def _sources(map_name: str) -> tuple[Path, str]:
+    """The map's netconvert configuration and a digest of its plain-XML sources (not of compiled networks)."""
     source_dir = NETWORK_DIR / map_name
     configs = sorted(source_dir.glob("*.netccfg"))
     if len(configs) != 1:
         available = sorted(p.name for p in NETWORK_DIR.iterdir() if p.is_dir()) if NETWORK_DIR.exists() else []
         raise UserError(f"sumo backend has no map {map_name!r}; choose from {', '.join(available)}")
-    digest = hashlib.sha256(importlib.metadata.version("eclipse-sumo").encode())
+    digest = hashlib.sha256(importlib.metadata.version("libsumo").encode())
     for path in sorted(source_dir.iterdir()):
-        if path.is_file():
+        if path.is_file() and not path.name.endswith(".net.xml"):
             digest.update(path.name.encode() + b"\0" + path.read_bytes())
-    target = cache_dir() / f"{map_name}-{digest.hexdigest()[:16]}.net.xml"
-    if target.exists():
-        return target
+    return configs[0], digest.hexdigest()[:16]
+
+
+def _stamp(digest: str) -> str:
+    return f"<!-- simbench: built by netconvert from the sources with digest {digest} -->"
+
+
+def network_file(map_name: str) -> Path:
+    """The compiled network of a map: the one shipped beside its sources (``<map>.net.xml``) while those are
+    what it was built from, so an installation needs no netconvert; otherwise (an edited source, another
+    SUMO) built with netconvert on first use and cached, keyed by the sources' digest."""
+    config, digest = _sources(map_name)
+    shipped = config.parent / f"{map_name}.net.xml"
+    if shipped.exists():
+        with open(shipped) as handle:
+            if _stamp(digest) in handle.read(400):
+                return shipped
+    target = cache_dir() / f"{map_name}-{digest}.net.xml"
+    if not target.exists():
+        build_network(map_name, target)
+    return target
+
+
+def build_network(map_name: str, target: Path) -> None:
+    """netconvert the map's sources into target, atomically (concurrent workers never see half a file), with
+    netconvert's header (a date, this machine's paths) replaced by the sources' digest.
+
+    After editing a map's sources, refresh the shipped network with
+    ``python -c "from simbench.backends.sumo import *; build_network('MAP', NETWORK_DIR / 'MAP' / 'MAP.net.xml')"``.
+    """
+    config, digest = _sources(map_name)
     target.parent.mkdir(parents=True, exist_ok=True)
-    # Build next to the target and rename: concurrent workers never see a half-written network.
     handle, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{map_name}-", suffix=".net.xml")
     os.close(handle)
     try:
         subprocess.run(
-            [sumolib.checkBinary("netconvert"), "-c", str(configs[0]), "-o", tmp],
+            [sumolib.checkBinary("netconvert"), "-c", str(config), "-o", tmp],
             check=True,
             capture_output=True,
             text=True,
         )
+        text = Path(tmp).read_text()
+        header_end = text.index("-->") + len("-->")
+        Path(tmp).write_text(text[: text.index("<!--")] + _stamp(digest) + text[header_end:])
+        Path(tmp).chmod(0o644)  # mkstemp's 0600 would keep a shipped network from other users
         os.replace(tmp, target)
+    except FileNotFoundError:
+        raise UserError(
+            f"the SUMO network of {map_name!r} must be rebuilt (its sources changed) and that needs netconvert: "
+            "pip install 'simbench[sumo-build]'"
+        ) from None
     except subprocess.CalledProcessError as error:
         raise RuntimeError(f"netconvert failed for {map_name}: {error.stderr.strip()}") from error
     finally:
         Path(tmp).unlink(missing_ok=True)
-    return target
 
 
 @dataclass(frozen=True)
