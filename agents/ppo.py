@@ -56,7 +56,7 @@ def to_control(action: np.ndarray) -> tuple[float, float]:
 def _make_env(scenario: str) -> gym.Env:
     from simbench.envs import SimbenchEnv
 
-    return ScaledControl(SimbenchEnv(scenario, observation="structured", action="control"))
+    return ScaledControl(SimbenchEnv(scenario, observation="structured", action="control", score=False))
 
 
 def _policy(metadata: dict[str, Any]):

@@ -1,7 +1,8 @@
 """Gymnasium environments: one per shipped scenario (``simbench/Merge-v0`` ...), running the harness's loop.
 
 Observation ``structured`` (a Dict of the teacher's tensors), ``bev`` (the student's
-uint8 raster) or ``dict`` (both).  Action ``trajectory`` (8 poses x (x, y, heading)
+uint8 raster), ``bev+status`` (what the student sees: a Dict of the raster, the 10-value ego
+status and the command) or ``dict`` (all of it).  Action ``trajectory`` (8 poses x (x, y, heading)
 in the ego frame, followed by the tracker) or ``control`` (acceleration, steering,
 held for one replanning period).  One env step is one replanning period.
 
@@ -31,13 +32,13 @@ from simbench.observe.structured import (
     StructuredConfig,
     StructuredObservation,
 )
-from simbench.runner import ClosedLoop
+from simbench.runner import ClosedLoop, reference_progress
 from simbench.scenario import builtin_scenarios, load_scenario
 from simbench.scoring.collisions import bearing_from_ego
-from simbench.scoring.pdms import COMFORT_BOUNDS, TTC_AHEAD_ANGLE, WEIGHTS
+from simbench.scoring.pdms import COMFORT_BOUNDS, TTC_AHEAD_ANGLE, WEIGHTS, score_trace
 from simbench.world import World
 
-OBSERVATIONS = ("structured", "bev", "dict")
+OBSERVATIONS = ("structured", "bev", "bev+status", "dict")
 ACTIONS = ("trajectory", "control")
 
 
@@ -73,14 +74,20 @@ class SimbenchEnv(gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, scenario: str = "merge", observation: str = "structured", action: str = "trajectory") -> None:
+    def __init__(
+        self, scenario: str = "merge", observation: str = "structured", action: str = "trajectory", score: bool = True
+    ) -> None:
+        """score: put the episode's score (the leaderboard's dict: PDMS and its terms) into the last step's
+        info["score"]; EP needs the reference planner's run on the seed, played once per seed and cached."""
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
         if action not in ACTIONS:
             raise ValueError(f"action must be one of {ACTIONS}, got {action!r}")
         self.scenario = load_scenario(scenario)
-        self.observation_mode, self.action_mode = observation, action
-        inputs = {"structured": {"structured"}, "bev": {"bev"}, "dict": {"structured", "bev"}}[observation]
+        self.observation_mode, self.action_mode, self.score = observation, action, score
+        inputs = {"structured": {"structured"}, "bev": {"bev"}, "bev+status": {"bev"}, "dict": {"structured", "bev"}}[
+            observation
+        ]
         self.loop = ClosedLoop(self.scenario, frozenset(inputs | {"status"}))
         bev = BevConfig()
         bev_space = spaces.Box(0, 255, (len(CHANNELS), bev.size, bev.size), np.uint8)
@@ -89,6 +96,10 @@ class SimbenchEnv(gym.Env):
             self.observation_space = structured
         elif observation == "bev":
             self.observation_space = bev_space
+        elif observation == "bev+status":
+            self.observation_space = spaces.Dict(
+                {"bev": bev_space, "status": structured["status"], "command": structured["command"]}
+            )
         else:
             self.observation_space = spaces.Dict({**structured.spaces, "bev": bev_space})
         if action == "trajectory":
@@ -106,6 +117,8 @@ class SimbenchEnv(gym.Env):
             result = structured_dict(obs.structured)
         if self.observation_mode == "bev":
             return obs.bev
+        if self.observation_mode == "bev+status":
+            return {"bev": obs.bev, "status": obs.status.astype(np.float32), "command": int(obs.command)}
         if obs.bev is not None:
             result["bev"] = obs.bev
         return result
@@ -128,10 +141,18 @@ class SimbenchEnv(gym.Env):
         self.loop.apply(command)
         world = self.loop.world
         reward, off_road = self._reward(world)
-        terminated = self.loop.termination in ("at_fault_collision", "route_completed", "failure") or off_road
+        if off_road and not self.loop.done:
+            self.loop.termination = "off_road"  # the env ends the episode there; so does its trace
+        terminated = self.loop.termination in ("at_fault_collision", "route_completed", "failure", "off_road")
         truncated = self.loop.termination == "time_limit"
-        info = {"termination": self.loop.termination or ("off_road" if off_road else None)}
+        info: dict[str, Any] = {"termination": self.loop.termination}
+        if self.score and (terminated or truncated):
+            info["score"] = self._episode_score()
         return self._observation(), reward, bool(terminated), bool(truncated and not terminated), info
+
+    def _episode_score(self) -> dict[str, Any]:
+        trace = self.loop.trace({"scenario": self.scenario.name, "seed": self._seed})
+        return score_trace(trace, reference_progress(self.scenario, self._seed)).to_dict()
 
     def close(self) -> None:
         """Release the simulator (SUMO allows one live simulation per process)."""

@@ -8,7 +8,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-from simbench.envs import register_envs
+from simbench.envs import OBSERVATIONS, SimbenchEnv, register_envs
 
 
 def test_one_env_per_scenario():
@@ -19,7 +19,7 @@ def test_one_env_per_scenario():
 FAST_ENVS = ("simbench/Merge-v0", "simbench/SumoMerge-v0")  # one per backend by default; CI runs the rest (slow)
 
 
-@pytest.mark.parametrize("observation", ["structured", "bev", "dict"])
+@pytest.mark.parametrize("observation", OBSERVATIONS)
 @pytest.mark.parametrize(
     "env_name", [name if name in FAST_ENVS else pytest.param(name, marks=pytest.mark.slow) for name in register_envs()]
 )
@@ -40,3 +40,29 @@ def test_reset_seed_is_deterministic_and_control_actions_move_the_ego():
     obs, reward, *_ = env.step(np.array([2.0, 0.0], np.float32))
     assert float(obs["status"][6]) > speed0
     assert 0.0 <= reward <= 1.0
+
+
+def test_bev_status_carries_what_the_student_sees():
+    env = SimbenchEnv("merge", observation="bev+status", action="control")
+    obs, _ = env.reset(seed=1)
+    assert obs["bev"].shape == (9, 128, 128) and obs["bev"].dtype == np.uint8
+    assert obs["status"].shape == (10,) and obs["status"][6] > 0 and obs["command"] in (0, 1, 2)
+    env.close()
+
+
+def test_the_last_step_carries_the_episode_score_and_close_releases_the_simulator(tmp_path, monkeypatch):
+    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path))
+    env = SimbenchEnv("tests/data/merge-short.yaml", action="control")
+    env.reset(seed=0)
+    infos = []
+    done = False
+    while not done:
+        _, _, terminated, truncated, info = env.step(np.array([0.0, 0.0], np.float32))
+        infos.append(info)
+        done = terminated or truncated
+    assert all("score" not in info for info in infos[:-1])
+    score = infos[-1]["score"]
+    assert 0.0 <= score["pdms"] <= 1.0 and score["reference_progress_m"] > 50.0 and score["failure"] is None
+    assert env.loop.backend is not None
+    env.close()
+    assert env.loop.backend is None
