@@ -31,7 +31,7 @@ from simbench import __version__
 from simbench.agent import make_agent
 from simbench.control import PLAN_DT, PLAN_STEPS, Control, Plan
 from simbench.geometry import to_local, wrap_angle
-from simbench.runner import ClosedLoop
+from simbench.runner import worker_loop
 from simbench.scenario import ScenarioSpec, load_scenario
 from simbench.world import Command, World
 
@@ -112,7 +112,7 @@ def collect_episode(
     the driver's (default: the expert's) are executed."""
     agent = make_agent(expert)
     driving = make_agent(driver) if driver and driver != expert else agent
-    loop = ClosedLoop(spec, frozenset(agent.inputs | driving.inputs | {"structured", "bev"}))
+    loop = worker_loop(spec, frozenset(agent.inputs | driving.inputs | {"structured", "bev"}))
     agent.reset(spec, seed)
     if driving is not agent:
         driving.reset(spec, seed)

@@ -39,6 +39,12 @@ from simbench.scoring.pdms import COMFORT_BOUNDS, TTC_AHEAD_ANGLE, WEIGHTS, scor
 from simbench.world import World
 
 OBSERVATIONS = ("structured", "bev", "bev+status", "dict")
+_INPUTS = {  # what the loop builds for each observation mode
+    "structured": frozenset({"structured", "status"}),
+    "bev": frozenset({"bev", "status"}),
+    "bev+status": frozenset({"bev", "status"}),
+    "dict": frozenset({"structured", "bev", "status"}),
+}
 ACTIONS = ("trajectory", "control")
 
 
@@ -85,10 +91,7 @@ class SimbenchEnv(gym.Env):
             raise ValueError(f"action must be one of {ACTIONS}, got {action!r}")
         self.scenario = load_scenario(scenario)
         self.observation_mode, self.action_mode, self.score = observation, action, score
-        inputs = {"structured": {"structured"}, "bev": {"bev"}, "bev+status": {"bev"}, "dict": {"structured", "bev"}}[
-            observation
-        ]
-        self.loop = ClosedLoop(self.scenario, frozenset(inputs | {"status"}))
+        self.loop = ClosedLoop(self.scenario, _INPUTS[observation])
         bev = BevConfig()
         bev_space = spaces.Box(0, 255, (len(CHANNELS), bev.size, bev.size), np.uint8)
         structured = structured_space()

@@ -249,7 +249,7 @@ def worker_loop(spec: ScenarioSpec, inputs: frozenset[str]) -> ClosedLoop:
         if _WORKER_LOOP is not None:
             _WORKER_LOOP.close()
         _WORKER_LOOP = ClosedLoop(spec, inputs)
-    _WORKER_LOOP.inputs = inputs
+    _WORKER_LOOP.inputs, _WORKER_LOOP.control_noise = inputs, None
     return _WORKER_LOOP
 
 
