@@ -33,6 +33,7 @@ def load_config(model: type[M], path: str | Path) -> M:
 
 
 def validate_config(model: type[M], data: Any, source: str) -> M:
+    """Parsed YAML data (from source, the file named in errors) validated as model."""
     if not isinstance(data, dict):
         raise UserError(f"{source}: expected a mapping of fields, got {type(data).__name__}")
     try:
@@ -43,7 +44,7 @@ def validate_config(model: type[M], data: Any, source: str) -> M:
 
 
 def _describe(model: type, issue: dict[str, Any]) -> str:
-    location = [part for part in issue["loc"] if not isinstance(part, str) or not part.startswith("function-")]
+    location = issue["loc"]
     field = ".".join(str(part) for part in location) or "<top level>"
     message = issue["msg"].removeprefix("Value error, ")
     if issue["type"] in ("extra_forbidden", "unexpected_keyword_argument"):
