@@ -196,6 +196,15 @@ class ClosedLoop:
     def fail(self, reason: str) -> None:
         self.failure, self.termination = reason, "failure"
 
+    def close(self) -> None:
+        """Release the simulator (a later reset builds a new one)."""
+        backend, self.backend = self.backend, None
+        if backend is not None:
+            try:
+                backend.close()
+            except Exception:  # noqa: BLE001 - a broken simulator is dropped all the same
+                pass
+
     def apply(self, action: Plan | Control, latency_ms: float = 0.0) -> None:
         """Execute an action for one replanning period (or until the episode ends)."""
         action = _validated(action)
@@ -223,15 +232,6 @@ class ClosedLoop:
                 self.termination = "time_limit"
             if self.done:
                 return
-
-    def close(self) -> None:
-        """Release the simulator (a later reset builds a new one)."""
-        backend, self.backend = self.backend, None
-        if backend is not None:
-            try:
-                backend.close()
-            except Exception:  # noqa: BLE001 - a broken simulator is dropped all the same
-                pass
 
     def trace(self, meta: dict[str, Any]) -> Trace:
         meta = dict(meta, termination=self.termination, failure=self.failure, dt=self.spec.dt)
