@@ -3,13 +3,13 @@ stops `simbench train` with exit 2, naming the file and the field, before any wo
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import yaml
+from typer.testing import CliRunner
 
+from simbench.cli import app
 from simbench.recipe import load_config
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
@@ -50,11 +50,7 @@ def test_a_bad_field_exits_2_naming_the_file_and_the_field(tmp_path, recipe, cha
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump(config))
     out = tmp_path / "out"
-    result = subprocess.run(
-        [sys.executable, "-m", "simbench", "train", recipe, "-c", str(path), "--out", str(out)],
-        capture_output=True,
-        text=True,
-    )
-    assert result.returncode == 2, result.stderr
+    result = CliRunner().invoke(app, ["train", recipe, "-c", str(path), "--out", str(out)])  # in-process: fast
+    assert result.exit_code == 2, result.output
     assert f"{path}: field '{field}'" in result.stderr and words in result.stderr, result.stderr
-    assert "Traceback" not in result.stderr and not out.exists()
+    assert isinstance(result.exception, SystemExit) and not out.exists()
