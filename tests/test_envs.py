@@ -25,7 +25,7 @@ FAST_ENVS = ("simbench/Merge-v0", "simbench/SumoMerge-v0")  # one per backend by
 )
 def test_check_env(env_name, observation):
     """gymnasium's checker in every observation mode; stable-baselines3's in the modes a policy trains on."""
-    env = gym.make(env_name, observation=observation)
+    env = gym.make(env_name, observation=observation, score=False)  # the score (a reference run) is tested below
     check_env(env.unwrapped, skip_render_check=True)
     if observation != "dict":
         sb3_check_env(env.unwrapped, warn=False)
