@@ -17,6 +17,7 @@ learner itself drives into, mistakes included.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import subprocess
@@ -30,7 +31,7 @@ from simbench import __version__
 from simbench.agent import make_agent
 from simbench.control import PLAN_DT, PLAN_STEPS, Control, Plan
 from simbench.geometry import to_local, wrap_angle
-from simbench.runner import ClosedLoop
+from simbench.runner import worker_loop
 from simbench.scenario import ScenarioSpec, load_scenario
 from simbench.world import Command, World
 
@@ -111,7 +112,7 @@ def collect_episode(
     the driver's (default: the expert's) are executed."""
     agent = make_agent(expert)
     driving = make_agent(driver) if driver and driver != expert else agent
-    loop = ClosedLoop(spec, frozenset(agent.inputs | driving.inputs | {"structured", "bev"}))
+    loop = worker_loop(spec, frozenset(agent.inputs | driving.inputs | {"structured", "bev"}))
     agent.reset(spec, seed)
     if driving is not agent:
         driving.reset(spec, seed)
@@ -156,14 +157,13 @@ def collect_episode(
 
 
 def _code_version() -> str:
+    """simbench's version, plus the git commit when it runs from a checkout (an installed copy has none, even in a
+    virtual environment inside a checkout)."""
+    here = Path(__file__)
     try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"],
-            capture_output=True,
-            text=True,
-            cwd=Path(__file__).parent,
-            timeout=5,
-        ).stdout.strip()
+        git = functools.partial(subprocess.run, capture_output=True, text=True, cwd=here.parent, timeout=5)
+        tracked = git(["git", "ls-files", "--error-unmatch", here.name]).returncode == 0
+        commit = git(["git", "rev-parse", "--short", "HEAD"]).stdout.strip() if tracked else ""
     except (OSError, subprocess.SubprocessError):
         commit = ""
     return f"{__version__}+{commit}" if commit else __version__

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from simbench.config import load_yaml
 from simbench.errors import UserError, is_number
 
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+# The top-level `scenarios` package, installed with simbench (a folder on disk: netconvert reads its files).
+SCENARIO_DIR = Path(str(resources.files("scenarios")))
 BACKENDS = ("highway", "sumo")
 COMMANDS = ("left", "straight", "right", "random")
 
@@ -118,11 +119,7 @@ def load_scenario(name_or_path: str) -> ScenarioSpec:
             raise UserError(
                 f"unknown scenario '{name_or_path}'. Valid names: {', '.join(builtin)}; or pass a path to a .yaml file."
             )
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as error:
-        raise UserError(f"{path}: not valid YAML: {error}") from None
-    spec = spec_from_dict(data, str(path))
+    spec = spec_from_dict(load_yaml(path), str(path))
     if name_or_path not in builtin and spec.name in builtin:
         _refuse_a_builtin_name(spec, load_scenario(spec.name))
     return spec
