@@ -21,6 +21,7 @@ from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Obstacle
 
 from simbench.backends import snapshot
+from simbench.backends.fast_road import use_fast_road
 from simbench.control import Control, bicycle_step
 from simbench.errors import UserError, is_number
 from simbench.geometry import wrap_angle
@@ -30,7 +31,10 @@ from simbench.world import AgentKind, Agents, Command, EgoState, LaneMap, LaneTy
 
 class _HarnessScene:
     """Mixin: skip highway-env's reward/info on reset (merge and roundabout crash there with
-    continuous actions, and we score episodes ourselves)."""
+    continuous actions, and we score episodes ourselves), and drive the traffic on the fast road."""
+
+    # simbench.backends.fast_road's exact, faster road; tests turn it off to compare with highway-env's own
+    fast_road = True
 
     def _info(self, obs: Any, action: Any = None) -> dict:
         return {}
@@ -38,22 +42,37 @@ class _HarnessScene:
     def _reward(self, action: Any) -> float:
         return 0.0
 
+    def _install_fast_road(self) -> None:
+        """Called as soon as highway-env has built the road, so that the vehicles are placed on it."""
+        if self.fast_road:
+            use_fast_road(self.road)
+
 
 class HighwayScene(_HarnessScene, HighwayEnv):
-    pass
+    def _create_road(self) -> None:
+        super()._create_road()
+        self._install_fast_road()
 
 
 class RoundaboutScene(_HarnessScene, RoundaboutEnv):
-    pass
+    def _make_road(self) -> None:
+        super()._make_road()
+        self._install_fast_road()
 
 
 class IntersectionScene(_HarnessScene, IntersectionEnv):
-    pass
+    def _make_road(self) -> None:
+        super()._make_road()
+        self._install_fast_road()
 
 
 class RampMergeEnv(_HarnessScene, MergeGenericEnv):
     """highway-env's merge with a stream of ramp vehicles merging around the ego, and main-road traffic
     at a configurable speed (highway-env's own is 30 m/s, faster than the ego, so nothing would interact)."""
+
+    def _make_road(self) -> None:
+        super()._make_road()
+        self._install_fast_road()
 
     def _make_vehicles(self) -> None:
         super()._make_vehicles()
@@ -103,6 +122,11 @@ class HarnessEgo(Vehicle):
 
     def act(self, action: Any = None) -> None:
         pass
+
+    def predict_trajectory_constant_speed(self, times: np.ndarray) -> tuple[list[np.ndarray], list[float]]:
+        """The current pose at every time: what highway-env's version returns for a vehicle whose step
+        does not move it, without its deep copy of the whole road (the intersection asks once per pair)."""
+        return [self.position.copy() for _ in times], [self.heading for _ in times]
 
 
 def _lane_type(scene: str, index: tuple[str, str, int], lane: AbstractLane) -> LaneType:

@@ -1,0 +1,267 @@
+"""Exact, faster stand-ins for highway-env's Road, RegulatedRoad and RoadNetwork.
+
+highway-env's traffic loop is O(N^2) in Python: every IDM vehicle scans every other vehicle to find
+its neighbours (several times per step), every pair of vehicles is tested for collision, every vehicle
+measures its distance to every lane of the map to find its own, and the intersection's right-of-way
+rules re-predict both vehicles of every pair.  The subclasses here do the same computations on fewer
+candidates: an index per lane for the neighbour search, a vectorised broad phase before the pairwise
+tests and lower bounds before the lane distances.  Every value that decides anything is still computed
+by highway-env's own code (``lane.local_coordinates``, ``handle_collisions``, ``distance_with_heading``),
+and candidates are visited in highway-env's order, so episodes are unchanged bit for bit
+(tests/test_fast_road.py compares every vehicle's state at every step).
+
+Install them with :func:`use_fast_road` right after highway-env builds a road (before its vehicles).
+"""
+
+from __future__ import annotations
+
+import bisect
+from typing import Any
+
+import numpy as np
+from highway_env import utils
+from highway_env.road.lane import AbstractLane, CircularLane, SineLane, StraightLane
+from highway_env.road.regulation import RegulatedRoad
+from highway_env.road.road import LaneIndex, Road, RoadNetwork
+from highway_env.vehicle.kinematics import Vehicle
+from highway_env.vehicle.objects import Landmark, RoadObject
+
+# Skipping a candidate needs its bound to exceed the threshold by more than this (m): far more than
+# the rounding difference between a vectorised and a scalar computation of the same distance.
+SLACK = 1e-3
+
+
+class FastRoadNetwork(RoadNetwork):
+    """RoadNetwork whose closest-lane search skips lanes that are provably farther than the best one."""
+
+    def add_lane(self, _from: str, _to: str, lane: AbstractLane) -> None:
+        super().add_lane(_from, _to, lane)
+        self.__dict__.pop("_lane_table", None)
+
+    def get_closest_lane_index(self, position: np.ndarray, heading: float | None = None) -> LaneIndex:
+        """Same result as highway-env's scan of every lane (first lane of least distance in graph order).
+
+        A lane's distance (|lateral| + distance past its ends + heading error) is never less than the
+        Euclidean distance from the position to the lane's bounding box, so lanes are evaluated in order
+        of that bound and the search stops once the bound exceeds the best distance found.
+        """
+        x, y = float(position[0]), float(position[1])
+        if not (np.isfinite(x) and np.isfinite(y) and (heading is None or np.isfinite(heading))):
+            return super().get_closest_lane_index(position, heading)  # NaN ordering: highway-env's argmin
+        table = self.__dict__.get("_lane_table") or self._build_lane_table()
+        indexes, lanes, boxes = table
+        dx = np.maximum(np.maximum(boxes[:, 0] - x, x - boxes[:, 2]), 0.0)
+        dy = np.maximum(np.maximum(boxes[:, 1] - y, y - boxes[:, 3]), 0.0)
+        bounds = np.sqrt(dx * dx + dy * dy) - SLACK
+        best, best_distance = -1, np.inf
+        for i in np.argsort(bounds, kind="stable").tolist():
+            if bounds[i] > best_distance:
+                break
+            distance = lanes[i].distance_with_heading(position, heading)
+            if distance != distance:  # a degenerate lane: highway-env's argmin picks the first NaN
+                return super().get_closest_lane_index(position, heading)
+            if distance < best_distance or (distance == best_distance and i < best):
+                best, best_distance = i, distance
+        if best < 0:  # no finite distance at all: let highway-env decide
+            return super().get_closest_lane_index(position, heading)
+        return indexes[best]
+
+    def _build_lane_table(self) -> tuple[list[LaneIndex], list[AbstractLane], np.ndarray]:
+        indexes, lanes, boxes = [], [], []
+        for _from, to_dict in self.graph.items():
+            for _to, road_lanes in to_dict.items():
+                for _id, lane in enumerate(road_lanes):
+                    indexes.append((_from, _to, _id))
+                    lanes.append(lane)
+                    boxes.append(_bounding_box(lane))
+        table = (indexes, lanes, np.array(boxes, dtype=float).reshape(-1, 4))
+        self._lane_table = table
+        return table
+
+
+def _bounding_box(lane: AbstractLane) -> tuple[float, float, float, float]:
+    """(x_min, y_min, x_max, y_max) containing every point of the lane's centre line (s in [0, length]).
+
+    For these lane types |lateral| + distance past the ends is at least the Euclidean distance to the
+    centre line (sine lanes: to the band of +-amplitude around their base line), so the distance to this
+    box bounds ``distance_with_heading`` from below.  Unknown lane types get an unbounded box (bound 0).
+    """
+    if isinstance(lane, SineLane):
+        offset = abs(lane.amplitude) * lane.direction_lateral
+        points = np.array([lane.start + offset, lane.start - offset, lane.end + offset, lane.end - offset])
+        margin = 0.0
+    elif type(lane) is StraightLane:
+        points, margin = np.array([lane.start, lane.end]), 0.0
+    elif type(lane) is CircularLane and lane.length >= 0:
+        n = 64
+        points = np.array([lane.position(s, 0.0) for s in np.linspace(0.0, lane.length, n + 1)])
+        # the arc between two samples bulges out of their chord by at most the sagitta
+        margin = lane.radius * (1.0 - np.cos(0.5 * lane.length / lane.radius / n))
+    else:
+        return (-np.inf, -np.inf, np.inf, np.inf)
+    low, high = points.min(axis=0) - margin, points.max(axis=0) + margin
+    if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):  # degenerate lane: always evaluated
+        return (-np.inf, -np.inf, np.inf, np.inf)
+    return (float(low[0]), float(low[1]), float(high[0]), float(high[1]))
+
+
+class _NeighbourIndex:
+    """The road's vehicles and objects sorted by their longitudinal coordinate on each lane asked about.
+
+    Valid while no position changes: highway-env's ``Road.act`` only decides actions.
+    """
+
+    def __init__(self, objects: list[RoadObject]) -> None:
+        self.objects = [o for o in objects if not isinstance(o, Landmark)]
+        self._lanes: dict[int, tuple[dict[int, float], list[tuple[float, int]], list[RoadObject]]] = {}
+
+    def lane(self, lane: AbstractLane) -> tuple[dict[int, float], list[tuple[float, int]], list[RoadObject]]:
+        """({id(object): s} for all objects, sorted (s, order) of those on the lane, objects in that order)."""
+        entry = self._lanes.get(id(lane))
+        if entry is None:
+            stations, rows = {}, []
+            for order, obj in enumerate(self.objects):
+                s, lateral = lane.local_coordinates(obj.position)
+                stations[id(obj)] = s
+                if lane.on_lane(obj.position, s, lateral, margin=1):
+                    rows.append((s, order))
+            rows.sort()
+            entry = (stations, rows, [self.objects[order] for _, order in rows])
+            self._lanes[id(lane)] = entry
+        return entry
+
+    def neighbours(self, lane: AbstractLane, vehicle: RoadObject) -> tuple[RoadObject | None, RoadObject | None]:
+        """highway-env's choice: the nearest ahead (s_v >= s; ties: the last in road order) and the
+        nearest behind (s_v < s; ties: the first in road order), never the vehicle itself."""
+        stations, rows, members = self.lane(lane)
+        s = stations.get(id(vehicle))
+        if s is None:
+            s = lane.local_coordinates(vehicle.position)[0]
+        if s != s:  # NaN compares false with everything: highway-env finds nobody
+            return None, None
+        start = bisect.bisect_left(rows, (s, -1))
+        front = None
+        front_s = None
+        for k in range(start, len(rows)):
+            if members[k] is vehicle:
+                continue
+            if front_s is not None and rows[k][0] != front_s:
+                break
+            front, front_s = members[k], rows[k][0]
+        rear = None
+        rear_s = None
+        for k in range(start - 1, -1, -1):
+            if members[k] is vehicle:
+                continue
+            if rear_s is not None and rows[k][0] != rear_s:
+                break
+            rear, rear_s = members[k], rows[k][0]
+        return front, rear
+
+
+class FastRoad(Road):
+    """highway-env's Road with an indexed neighbour search and a broad phase before collision tests."""
+
+    _neighbour_index: _NeighbourIndex | None = None
+
+    def act(self) -> None:
+        """Decide every vehicle's action; positions do not move meanwhile, so one index serves them all."""
+        self._neighbour_index = _NeighbourIndex(self.vehicles + self.objects)
+        try:
+            super().act()
+        finally:
+            self._neighbour_index = None
+
+    def neighbour_vehicles(
+        self, vehicle: Vehicle, lane_index: LaneIndex | None = None
+    ) -> tuple[RoadObject | None, RoadObject | None]:
+        index = self._neighbour_index
+        if index is None or self.neighbour_vehicles_connected_lanes:
+            return super().neighbour_vehicles(vehicle, lane_index)
+        lane_index = lane_index or vehicle.lane_index
+        if not lane_index:
+            return None, None
+        return index.neighbours(self.network.get_lane(lane_index), vehicle)
+
+    def step(self, dt: float) -> None:
+        """Move every vehicle, then test for collision only the pairs whose bounding circles can touch.
+
+        highway-env's ``_is_colliding`` returns "no collision" without side effect when the centres are
+        farther apart than (diagonal_1 + diagonal_2) / 2 + speed_1 * dt; the other pairs go through
+        ``handle_collisions`` in highway-env's order (each vehicle with the later vehicles, then objects).
+        """
+        for vehicle in self.vehicles:
+            vehicle.step(dt)
+        for i, j in _collision_candidates(self.vehicles, self.objects, dt):
+            other = self.vehicles[j] if j < len(self.vehicles) else self.objects[j - len(self.vehicles)]
+            self.vehicles[i].handle_collisions(other, dt)
+
+
+def _collision_candidates(vehicles: list[Vehicle], objects: list[RoadObject], dt: float) -> list[tuple[int, int]]:
+    """(vehicle, other) index pairs, row-major, that the bounding-circle test cannot rule out;
+    other indexes past the vehicles are objects."""
+    n = len(vehicles)
+    if n == 0:
+        return []
+    everything = vehicles + objects
+    xy = np.array([o.position for o in everything], dtype=float).reshape(-1, 2)
+    diagonal = np.array([o.diagonal for o in everything], dtype=float)
+    speed = np.array([v.speed for v in vehicles], dtype=float)
+    distance = np.sqrt(((xy[:n, None, :] - xy[None, :, :]) ** 2).sum(axis=-1))
+    reach = 0.5 * (diagonal[:n, None] + diagonal[None, :]) + speed[:, None] * dt
+    candidate = ~(distance > reach + SLACK)  # NaN stays a candidate, as in highway-env
+    candidate[:, :n] &= np.triu(np.ones((n, n), dtype=bool), k=1)
+    return list(zip(*(index.tolist() for index in np.nonzero(candidate))))
+
+
+class FastRegulatedRoad(RegulatedRoad, FastRoad):
+    """The intersection's RegulatedRoad on FastRoad, with each vehicle's predicted trajectory computed
+    once per round of right-of-way rules instead of once per pair of vehicles."""
+
+    _predictions: dict[int, tuple[Any, Any, np.ndarray]] | None = None
+
+    def enforce_road_rules(self) -> None:
+        self._predictions = {}
+        try:
+            super().enforce_road_rules()
+        finally:
+            self._predictions = None
+
+    def is_conflict_possible(self, v1: Vehicle, v2: Vehicle, horizon: int = 3, step: float = 0.25) -> bool:
+        """highway-env's test on cached predictions; a pair never within v1.LENGTH is ruled out at once."""
+        if self._predictions is None:
+            return RegulatedRoad.is_conflict_possible(v1, v2, horizon, step)
+        positions_1, headings_1, xy_1 = self._predicted(v1, horizon, step)
+        positions_2, headings_2, xy_2 = self._predicted(v2, horizon, step)
+        if len(xy_1) == len(xy_2) and bool(np.all(np.hypot(*(xy_2 - xy_1).T) > v1.LENGTH + SLACK)):
+            return False
+        for position_1, heading_1, position_2, heading_2 in zip(positions_1, headings_1, positions_2, headings_2):
+            if np.linalg.norm(position_2 - position_1) > v1.LENGTH:
+                continue
+            if utils.rotated_rectangles_intersect(
+                (position_1, 1.5 * v1.LENGTH, 0.9 * v1.WIDTH, heading_1),
+                (position_2, 1.5 * v2.LENGTH, 0.9 * v2.WIDTH, heading_2),
+            ):
+                return True
+        return False
+
+    def _predicted(self, vehicle: Vehicle, horizon: int, step: float) -> tuple[Any, Any, np.ndarray]:
+        key = id(vehicle)
+        if key not in self._predictions:
+            positions, headings = vehicle.predict_trajectory_constant_speed(np.arange(step, horizon, step))
+            xy = np.array(positions, dtype=float).reshape(-1, 2)
+            self._predictions[key] = (positions, headings, xy)
+        return self._predictions[key]
+
+
+def use_fast_road(road: Road) -> Road:
+    """Turn highway-env's freshly built road (and its network) into the fast equivalents, in place."""
+    if type(road) is Road:
+        road.__class__ = FastRoad
+    elif type(road) is RegulatedRoad:
+        road.__class__ = FastRegulatedRoad
+    else:
+        raise TypeError(f"no fast road for {type(road).__name__}")
+    if type(road.network) is RoadNetwork:
+        road.network.__class__ = FastRoadNetwork
+    return road

@@ -1,0 +1,90 @@
+"""The fast road (simbench.backends.fast_road) must leave every highway-env episode unchanged, bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from highway_env.road.regulation import RegulatedRoad
+from highway_env.road.road import Road, RoadNetwork
+from highway_env.vehicle.kinematics import Vehicle
+
+from simbench.backends.fast_road import FastRegulatedRoad, FastRoad, FastRoadNetwork
+from simbench.backends.highway import HarnessEgo, HighwayBackend
+from simbench.control import Control
+from simbench.scenario import load_scenario
+
+SCENARIOS = ["highway", "merge", "roundabout", "intersection"]
+
+
+def _backend(scenario: str, fast: bool) -> HighwayBackend:
+    backend = HighwayBackend(load_scenario(scenario))
+    backend.env.fast_road = fast
+    return backend
+
+
+def _state(backend: HighwayBackend) -> list[tuple]:
+    """Everything the traffic model decides, for every vehicle and object in road order."""
+    road = backend.road
+    return [
+        (
+            type(v).__name__,
+            v.position.tobytes(),
+            float(v.heading),
+            float(v.speed),
+            v.lane_index,
+            getattr(v, "target_lane_index", None),
+            bool(v.crashed),
+            float(getattr(v, "target_speed", 0.0)),
+        )
+        for v in road.vehicles + road.objects
+    ]
+
+
+def _control(step: int) -> Control:
+    """A weaving, speed-changing ego, so that traffic reacts to it (lane changes, yielding, crashes)."""
+    return Control(accel=2.0 * np.sin(0.05 * step), steer=0.03 * np.sin(0.1 * step))
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_fast_road_reproduces_highway_env(scenario: str) -> None:
+    fast, plain = _backend(scenario, True), _backend(scenario, False)
+    for seed in (3, 11):
+        fast.reset(seed)
+        plain.reset(seed)
+        assert type(fast.road) in (FastRoad, FastRegulatedRoad) and type(fast.road.network) is FastRoadNetwork
+        assert type(plain.road) in (Road, RegulatedRoad) and type(plain.road.network) is RoadNetwork
+        assert _state(fast) == _state(plain)
+        for step in range(150):
+            fast.step(_control(step))
+            plain.step(_control(step))
+            assert _state(fast) == _state(plain), f"{scenario} seed {seed}: traffic differs at step {step + 1}"
+
+
+def test_closest_lane_matches_a_full_scan() -> None:
+    """The pruned closest-lane search returns highway-env's lane for positions all over every map."""
+    rng = np.random.default_rng(0)
+    for scenario in SCENARIOS:
+        backend = _backend(scenario, True)
+        backend.reset(0)
+        network = backend.road.network
+        xy = np.array([v.position for v in backend.road.vehicles])
+        low, high = xy.min(axis=0) - 60.0, xy.max(axis=0) + 60.0
+        for _ in range(300):
+            position = rng.uniform(low, high)
+            heading = rng.uniform(-np.pi, np.pi) if rng.uniform() < 0.8 else None
+            assert network.get_closest_lane_index(position, heading) == RoadNetwork.get_closest_lane_index(
+                network, position, heading
+            )
+
+
+def test_harness_ego_prediction_matches_highway_env() -> None:
+    """HarnessEgo's shortcut equals highway-env's deep-copy-and-step prediction (the ego never moves by itself)."""
+    backend = _backend("intersection", True)
+    backend.reset(5)
+    ego = backend.ego_vehicle
+    assert isinstance(ego, HarnessEgo)
+    times = np.arange(0.25, 3, 0.25)
+    positions, headings = ego.predict_trajectory_constant_speed(times)
+    expected_positions, expected_headings = Vehicle.predict_trajectory_constant_speed(ego, times)
+    assert [p.tobytes() for p in positions] == [p.tobytes() for p in expected_positions]
+    assert headings == expected_headings
