@@ -6,7 +6,9 @@ Per scenario and seed, interleaved so that machine noise hits all alike:
   loop    simbench's whole closed loop with the fast road: backend + World + observations + tracker +
           the idm agent (what ``simbench run --agent idm`` plays), as many steps as the episode lasts
 The bare runs take as many steps as the closed-loop episode on that seed (the intersection's traffic
-keeps spawning, as in the backend).  Ratios are of steps per second, median over seeds.
+keeps spawning, as in the backend).  Rates are steps per second of this process's CPU time
+(time.process_time: the shared 2-core machines are too busy for wall-clock rates), ratios are
+medians over seeds.
 Targets: loop / plain >= 2.0 on every scenario.
 
 Usage: python benchmarks/bench_fast_road.py [--scenario highway ...] [--seeds 5] [--agent idm]
@@ -30,14 +32,14 @@ def bare_rate(spec: ScenarioSpec, fast: bool, seed: int, steps: int) -> float:
     backend.env.fast_road = fast
     backend.reset(seed)
     env, road, hz = backend.env, backend.road, int(round(spec.physics_hz))
-    started = time.perf_counter()
+    started = time.process_time()
     for step in range(1, steps + 1):
         road.act()
         road.step(spec.dt)
         if spec.map == "intersection" and step % hz == 0:
             env._clear_vehicles()
             env._spawn_vehicle(spawn_probability=env.config["spawn_probability"])
-    return steps / (time.perf_counter() - started)
+    return steps / (time.process_time() - started)
 
 
 def loop_rate(spec: ScenarioSpec, agent_name: str, seed: int) -> tuple[float, int]:
@@ -46,11 +48,11 @@ def loop_rate(spec: ScenarioSpec, agent_name: str, seed: int) -> tuple[float, in
     loop = ClosedLoop(spec, agent.inputs)
     agent.reset(spec, seed)
     loop.reset(seed)
-    started = time.perf_counter()
+    started = time.process_time()
     while not loop.done:
         loop.apply(agent.act(loop.observe()))
     steps = len(loop.worlds) - 1
-    return steps / (time.perf_counter() - started), steps
+    return steps / (time.process_time() - started), steps
 
 
 def main() -> None:

@@ -7,8 +7,9 @@ import pytest
 from highway_env.road.regulation import RegulatedRoad
 from highway_env.road.road import Road, RoadNetwork
 from highway_env.vehicle.kinematics import Vehicle
+from highway_env.vehicle.objects import Obstacle
 
-from simbench.backends.fast_road import FastRegulatedRoad, FastRoad, FastRoadNetwork
+from simbench.backends.fast_road import FastIDMVehicle, FastRegulatedRoad, FastRoad, FastRoadNetwork
 from simbench.backends.highway import HarnessEgo, HighwayBackend
 from simbench.control import Control
 from simbench.scenario import load_scenario
@@ -27,7 +28,7 @@ def _state(backend: HighwayBackend) -> list[tuple]:
     road = backend.road
     return [
         (
-            type(v).__name__,
+            next(c for c in type(v).__mro__ if c.__module__.startswith("highway_env")).__name__,
             v.position.tobytes(),
             float(v.heading),
             float(v.speed),
@@ -38,6 +39,13 @@ def _state(backend: HighwayBackend) -> list[tuple]:
         )
         for v in road.vehicles + road.objects
     ]
+
+
+def _add_obstacles(backend: HighwayBackend) -> None:
+    """Stalled cars ahead on the highway, so that traffic brakes for, swerves around and hits road objects."""
+    road, x = backend.road, backend.ego.x
+    for lane, ahead in ((0, 80.0), (1, 150.0), (2, 220.0), (3, 60.0)):
+        road.objects.append(Obstacle(road, road.network.get_lane(("0", "1", lane)).position(x + ahead, 0.0)))
 
 
 def _control(step: int) -> Control:
@@ -51,8 +59,13 @@ def test_fast_road_reproduces_highway_env(scenario: str) -> None:
     for seed in (3, 11):
         fast.reset(seed)
         plain.reset(seed)
+        if scenario == "highway":
+            _add_obstacles(fast)
+            _add_obstacles(plain)
         assert type(fast.road) in (FastRoad, FastRegulatedRoad) and type(fast.road.network) is FastRoadNetwork
         assert type(plain.road) in (Road, RegulatedRoad) and type(plain.road.network) is RoadNetwork
+        assert any(isinstance(v, FastIDMVehicle) for v in fast.road.vehicles)
+        assert not any(isinstance(v, FastIDMVehicle) for v in plain.road.vehicles)
         assert _state(fast) == _state(plain)
         for step in range(150):
             fast.step(_control(step))

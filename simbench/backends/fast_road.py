@@ -16,6 +16,8 @@ Install them with :func:`use_fast_road` right after highway-env builds a road (b
 from __future__ import annotations
 
 import bisect
+import math
+import weakref
 from typing import Any
 
 import numpy as np
@@ -23,6 +25,7 @@ from highway_env import utils
 from highway_env.road.lane import AbstractLane, CircularLane, SineLane, StraightLane
 from highway_env.road.regulation import RegulatedRoad
 from highway_env.road.road import LaneIndex, Road, RoadNetwork
+from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Landmark, RoadObject
 
@@ -46,16 +49,16 @@ class FastRoadNetwork(RoadNetwork):
         of that bound and the search stops once the bound exceeds the best distance found.
         """
         x, y = float(position[0]), float(position[1])
-        if not (np.isfinite(x) and np.isfinite(y) and (heading is None or np.isfinite(heading))):
+        if not (math.isfinite(x) and math.isfinite(y) and (heading is None or math.isfinite(heading))):
             return super().get_closest_lane_index(position, heading)  # NaN ordering: highway-env's argmin
-        table = self.__dict__.get("_lane_table") or self._build_lane_table()
-        indexes, lanes, boxes = table
-        dx = np.maximum(np.maximum(boxes[:, 0] - x, x - boxes[:, 2]), 0.0)
-        dy = np.maximum(np.maximum(boxes[:, 1] - y, y - boxes[:, 3]), 0.0)
-        bounds = np.sqrt(dx * dx + dy * dy) - SLACK
-        best, best_distance = -1, np.inf
-        for i in np.argsort(bounds, kind="stable").tolist():
-            if bounds[i] > best_distance:
+        indexes, lanes, boxes = self.__dict__.get("_lane_table") or self._build_lane_table()
+        bounds = sorted(
+            (math.hypot(max(x0 - x, x - x1, 0.0), max(y0 - y, y - y1, 0.0)) - SLACK, i)
+            for i, (x0, y0, x1, y1) in enumerate(boxes)
+        )
+        best, best_distance = -1, math.inf
+        for bound, i in bounds:
+            if bound > best_distance:
                 break
             distance = lanes[i].distance_with_heading(position, heading)
             if distance != distance:  # a degenerate lane: highway-env's argmin picks the first NaN
@@ -66,7 +69,7 @@ class FastRoadNetwork(RoadNetwork):
             return super().get_closest_lane_index(position, heading)
         return indexes[best]
 
-    def _build_lane_table(self) -> tuple[list[LaneIndex], list[AbstractLane], np.ndarray]:
+    def _build_lane_table(self) -> tuple[list[LaneIndex], list[AbstractLane], list[tuple[float, ...]]]:
         indexes, lanes, boxes = [], [], []
         for _from, to_dict in self.graph.items():
             for _to, road_lanes in to_dict.items():
@@ -74,19 +77,30 @@ class FastRoadNetwork(RoadNetwork):
                     indexes.append((_from, _to, _id))
                     lanes.append(lane)
                     boxes.append(_bounding_box(lane))
-        table = (indexes, lanes, np.array(boxes, dtype=float).reshape(-1, 4))
+        table = (indexes, lanes, boxes)
         self._lane_table = table
         return table
 
 
+_BOXES: weakref.WeakKeyDictionary[AbstractLane, tuple[float, float, float, float]] = weakref.WeakKeyDictionary()
+
+
 def _bounding_box(lane: AbstractLane) -> tuple[float, float, float, float]:
+    """The lane's :func:`_centre_line_box`, computed once per lane."""
+    box = _BOXES.get(lane)
+    if box is None:
+        box = _BOXES[lane] = _centre_line_box(lane)
+    return box
+
+
+def _centre_line_box(lane: AbstractLane) -> tuple[float, float, float, float]:
     """(x_min, y_min, x_max, y_max) containing every point of the lane's centre line (s in [0, length]).
 
     For these lane types |lateral| + distance past the ends is at least the Euclidean distance to the
     centre line (sine lanes: to the band of +-amplitude around their base line), so the distance to this
     box bounds ``distance_with_heading`` from below.  Unknown lane types get an unbounded box (bound 0).
     """
-    if isinstance(lane, SineLane):
+    if type(lane) is SineLane:
         offset = abs(lane.amplitude) * lane.direction_lateral
         points = np.array([lane.start + offset, lane.start - offset, lane.end + offset, lane.end - offset])
         margin = 0.0
@@ -106,37 +120,48 @@ def _bounding_box(lane: AbstractLane) -> tuple[float, float, float, float]:
 
 
 class _NeighbourIndex:
-    """The road's vehicles and objects sorted by their longitudinal coordinate on each lane asked about.
+    """Lane-local coordinates of the road's vehicles and objects, and per lane asked about, those on it
+    sorted by their longitudinal coordinate.
 
-    Valid while no position changes: highway-env's ``Road.act`` only decides actions.
+    Valid while no position changes: highway-env's ``Road.act`` only decides actions, so one index
+    (built lazily) serves every vehicle of a step and is dropped before the vehicles move.  Only
+    objects that a vectorised test cannot rule out go through the lane's own ``on_lane`` test.
     """
 
     def __init__(self, objects: list[RoadObject]) -> None:
         self.objects = [o for o in objects if not isinstance(o, Landmark)]
-        self._lanes: dict[int, tuple[dict[int, float], list[tuple[float, int]], list[RoadObject]]] = {}
+        self.xy = np.array([o.position for o in self.objects], dtype=float).reshape(-1, 2)
+        # values keep the lane and object alive, so that their ids stay theirs while the index lives
+        self._coordinates: dict[tuple[int, int], tuple[tuple[float, float], AbstractLane, RoadObject]] = {}
+        self._lanes: dict[int, tuple[list[tuple[float, int]], list[RoadObject]]] = {}
 
-    def lane(self, lane: AbstractLane) -> tuple[dict[int, float], list[tuple[float, int]], list[RoadObject]]:
-        """({id(object): s} for all objects, sorted (s, order) of those on the lane, objects in that order)."""
+    def coordinates(self, lane: AbstractLane, obj: RoadObject) -> tuple[float, float]:
+        """``lane.local_coordinates(obj.position)``, computed once per step."""
+        key = (id(lane), id(obj))
+        entry = self._coordinates.get(key)
+        if entry is None:
+            entry = self._coordinates[key] = (lane.local_coordinates(obj.position), lane, obj)
+        return entry[0]
+
+    def lane(self, lane: AbstractLane) -> tuple[list[tuple[float, int]], list[RoadObject]]:
+        """Sorted (s, road order) of the objects on the lane (highway-env's margin of 1 m), and those objects."""
         entry = self._lanes.get(id(lane))
         if entry is None:
-            stations, rows = {}, []
-            for order, obj in enumerate(self.objects):
-                s, lateral = lane.local_coordinates(obj.position)
-                stations[id(obj)] = s
+            rows = []
+            for order in np.flatnonzero(_maybe_on_lane(lane, self.xy)).tolist():
+                obj = self.objects[order]
+                s, lateral = self.coordinates(lane, obj)
                 if lane.on_lane(obj.position, s, lateral, margin=1):
                     rows.append((s, order))
             rows.sort()
-            entry = (stations, rows, [self.objects[order] for _, order in rows])
-            self._lanes[id(lane)] = entry
+            entry = self._lanes[id(lane)] = (rows, [self.objects[order] for _, order in rows])
         return entry
 
     def neighbours(self, lane: AbstractLane, vehicle: RoadObject) -> tuple[RoadObject | None, RoadObject | None]:
         """highway-env's choice: the nearest ahead (s_v >= s; ties: the last in road order) and the
         nearest behind (s_v < s; ties: the first in road order), never the vehicle itself."""
-        stations, rows, members = self.lane(lane)
-        s = stations.get(id(vehicle))
-        if s is None:
-            s = lane.local_coordinates(vehicle.position)[0]
+        rows, members = self.lane(lane)
+        s = self.coordinates(lane, vehicle)[0]
         if s != s:  # NaN compares false with everything: highway-env finds nobody
             return None, None
         start = bisect.bisect_left(rows, (s, -1))
@@ -157,6 +182,29 @@ class _NeighbourIndex:
                 break
             rear, rear_s = members[k], rows[k][0]
         return front, rear
+
+
+def _maybe_on_lane(lane: AbstractLane, xy: np.ndarray) -> np.ndarray:
+    """False where ``lane.on_lane(position, margin=1)`` is surely false (with SLACK to spare).
+
+    On the lane means |lateral| <= width / 2 + 1 and -VEHICLE_LENGTH <= s < length + VEHICLE_LENGTH:
+    for a straight lane test that directly; otherwise the position is within width / 2 + 1 +
+    VEHICLE_LENGTH of the centre line, hence of its bounding box.
+    """
+    if type(lane) is StraightLane:
+        delta = xy - lane.start
+        s, lateral = delta @ lane.direction, delta @ lane.direction_lateral
+        return (
+            (np.abs(lateral) <= lane.width / 2 + 1 + SLACK)
+            & (s >= -lane.VEHICLE_LENGTH - SLACK)
+            & (s < lane.length + lane.VEHICLE_LENGTH + SLACK)
+        )
+    if type(lane) not in (SineLane, CircularLane):
+        return np.ones(len(xy), dtype=bool)
+    x0, y0, x1, y1 = _bounding_box(lane)
+    dx = np.maximum(np.maximum(x0 - xy[:, 0], xy[:, 0] - x1), 0.0)
+    dy = np.maximum(np.maximum(y0 - xy[:, 1], xy[:, 1] - y1), 0.0)
+    return ~(np.hypot(dx, dy) > lane.width / 2 + 1 + lane.VEHICLE_LENGTH + SLACK)
 
 
 class FastRoad(Road):
@@ -195,6 +243,22 @@ class FastRoad(Road):
         for i, j in _collision_candidates(self.vehicles, self.objects, dt):
             other = self.vehicles[j] if j < len(self.vehicles) else self.objects[j - len(self.vehicles)]
             self.vehicles[i].handle_collisions(other, dt)
+
+
+class IndexedLaneDistance:
+    """Vehicle mixin: ``lane_distance_to`` from the fast road's per-step coordinates while it decides
+    actions (IDM asks it for every leader, MOBIL for every candidate), highway-env's otherwise."""
+
+    def lane_distance_to(self, other: RoadObject, lane: AbstractLane | None = None) -> float:
+        index = getattr(self.road, "_neighbour_index", None)
+        lane = lane or self.lane
+        if index is None or not other or lane is None:
+            return super().lane_distance_to(other, lane)
+        return index.coordinates(lane, other)[0] - index.coordinates(lane, self)[0]
+
+
+class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
+    """highway-env's IDM/MOBIL vehicle, reading lane distances from the fast road's index."""
 
 
 def _collision_candidates(vehicles: list[Vehicle], objects: list[RoadObject], dt: float) -> list[tuple[int, int]]:

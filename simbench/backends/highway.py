@@ -21,12 +21,15 @@ from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Obstacle
 
 from simbench.backends import snapshot
-from simbench.backends.fast_road import use_fast_road
+from simbench.backends.fast_road import FastIDMVehicle, IndexedLaneDistance, use_fast_road
 from simbench.control import Control, bicycle_step
 from simbench.errors import UserError, is_number
 from simbench.geometry import wrap_angle
 from simbench.scenario import ScenarioSpec
 from simbench.world import AgentKind, Agents, Command, EgoState, LaneMap, LaneType, Route, Signal, World
+
+IDM_PATH = "highway_env.vehicle.behavior.IDMVehicle"
+FAST_IDM_PATH = "simbench.backends.fast_road.FastIDMVehicle"
 
 
 class _HarnessScene:
@@ -43,9 +46,16 @@ class _HarnessScene:
         return 0.0
 
     def _install_fast_road(self) -> None:
-        """Called as soon as highway-env has built the road, so that the vehicles are placed on it."""
+        """Called as soon as highway-env has built the road, before it places the vehicles: on the fast
+        road, IDM traffic is made of FastIDMVehicle (a scenario asking for another vehicle type keeps it)."""
         if self.fast_road:
             use_fast_road(self.road)
+        if self.config["other_vehicles_type"] in (IDM_PATH, FAST_IDM_PATH):
+            self.config["other_vehicles_type"] = FAST_IDM_PATH if self.fast_road else IDM_PATH
+
+    @property
+    def idm_class(self) -> type[IDMVehicle]:
+        return FastIDMVehicle if self.fast_road else IDMVehicle
 
 
 class HighwayScene(_HarnessScene, HighwayEnv):
@@ -89,7 +99,7 @@ class RampMergeEnv(_HarnessScene, MergeGenericEnv):
             longitudinal += self.np_random.uniform(-4.0, 4.0)
             if not 0.0 <= longitudinal <= ramp.length:
                 continue
-            vehicle = IDMVehicle(
+            vehicle = self.idm_class(
                 self.road, ramp.position(longitudinal, 0.0), speed=18.0 + self.np_random.uniform(-2, 2)
             )
             vehicle.target_speed = main_speed + self.np_random.uniform(-2, 2)
@@ -107,14 +117,14 @@ INTERSECTION_DESTINATIONS = {"left": "o3", "straight": "o2", "right": "o1"}
 ROUNDABOUT_RING = {"se", "ex", "ee", "nx", "ne", "wx", "we", "sx"}
 MAX_LANE_LENGTH = 3000.0  # long highway-env lanes (10 km) are cut to a window around the ego
 
-# intersection-v0 overwrites these IDM class attributes on reset; restore them before every
-# reset so an episode does not depend on which scenarios ran before it in the same process.
+# intersection-v0 overwrites these IDM class attributes (of its traffic's class) on reset; restore them
+# before every reset so an episode does not depend on which scenarios ran before it in the same process.
 _IDM_CLASS_DEFAULTS = {
     name: getattr(IDMVehicle, name) for name in ("DISTANCE_WANTED", "COMFORT_ACC_MAX", "COMFORT_ACC_MIN", "TIME_WANTED")
 }
 
 
-class HarnessEgo(Vehicle):
+class HarnessEgo(IndexedLaneDistance, Vehicle):
     """A highway-env vehicle whose state the harness sets; it never moves by itself."""
 
     def step(self, dt: float) -> None:
@@ -242,6 +252,8 @@ class HighwayBackend:
     def reset(self, seed: int) -> World:
         for name, value in _IDM_CLASS_DEFAULTS.items():
             setattr(IDMVehicle, name, value)
+            if name in vars(FastIDMVehicle):  # set there by an intersection reset on the fast road
+                delattr(FastIDMVehicle, name)
         rng = np.random.default_rng(seed)
         command = self.spec.command
         if command == "random":
