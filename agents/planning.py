@@ -7,6 +7,7 @@ current lateral offset so a lane change is one path with a large offset.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -170,11 +171,12 @@ def _speed_envelope(stations: np.ndarray, headings: np.ndarray, speed_limit: flo
     kernel = np.ones(5) / 5.0
     curvature = np.convolve(curvature, kernel, mode="same")
     allowed = np.minimum(min(speed_limit, max_speed), np.sqrt(MAX_LAT_ACCEL / np.maximum(curvature, 1e-6)))
-    envelope = allowed.copy()
+    # Python floats: the same IEEE operations as on numpy scalars (** is pow() in both), ~10x faster
+    envelope, station = allowed.tolist(), stations.tolist()
     for i in range(len(envelope) - 2, -1, -1):
-        step = stations[i + 1] - stations[i]
-        envelope[i] = min(envelope[i], np.sqrt(envelope[i + 1] ** 2 + 2.0 * COMFORT_DECEL * step))
-    return envelope
+        step = station[i + 1] - station[i]
+        envelope[i] = min(envelope[i], math.sqrt(envelope[i + 1] ** 2 + 2.0 * COMFORT_DECEL * step))
+    return np.array(envelope, dtype=float)
 
 
 def idm_rollout(

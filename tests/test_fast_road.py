@@ -101,3 +101,22 @@ def test_harness_ego_prediction_matches_highway_env() -> None:
     expected_positions, expected_headings = Vehicle.predict_trajectory_constant_speed(ego, times)
     assert [p.tobytes() for p in positions] == [p.tobytes() for p in expected_positions]
     assert headings == expected_headings
+
+
+def test_speed_envelope_matches_the_numpy_scalar_loop() -> None:
+    """agents.planning's speed envelope, rewritten on Python floats for speed, gives the same bits."""
+    from agents.planning import COMFORT_DECEL, MAX_LAT_ACCEL, _speed_envelope
+
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        stations = np.cumsum(rng.uniform(0.2, 1.5, 300))
+        headings = np.cumsum(rng.normal(0.0, 0.05, 300))
+        limit, top = rng.uniform(5.0, 30.0), rng.uniform(5.0, 40.0)
+        heading = np.unwrap(headings)
+        curvature = np.abs(np.gradient(heading, stations + 1e-9 * np.arange(len(stations))))
+        curvature = np.convolve(curvature, np.ones(5) / 5.0, mode="same")
+        expected = np.minimum(min(limit, top), np.sqrt(MAX_LAT_ACCEL / np.maximum(curvature, 1e-6)))
+        for i in range(len(expected) - 2, -1, -1):  # the original loop, on numpy scalars
+            step = stations[i + 1] - stations[i]
+            expected[i] = min(expected[i], np.sqrt(expected[i + 1] ** 2 + 2.0 * COMFORT_DECEL * step))
+        assert _speed_envelope(stations, headings, limit, top).tobytes() == expected.tobytes()

@@ -28,6 +28,7 @@ from highway_env.road.road import LaneIndex, Road, RoadNetwork
 from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Landmark, RoadObject
+from numpy._core.umath import clip as _clip_ufunc
 
 # Skipping a candidate needs its bound to exceed the threshold by more than this (m): far more than
 # the rounding difference between a vectorised and a scalar computation of the same distance.
@@ -258,7 +259,86 @@ class IndexedLaneDistance:
 
 
 class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
-    """highway-env's IDM/MOBIL vehicle, reading lane distances from the fast road's index."""
+    """highway-env's IDM/MOBIL vehicle, minus its overheads: lane coordinates come from the fast road's
+    per-step index, and scalar clips call numpy's clip ufunc directly (``np.clip`` on a scalar spends
+    ~3 us dispatching to that same ufunc).  The three methods below are highway-env 1.12.1's with only
+    those two substitutions; tests/test_fast_road.py checks that episodes stay bit-identical."""
+
+    def act(self, action: dict | str | None = None) -> None:
+        if self.crashed:
+            return
+        action = {}
+        self.follow_road()
+        if self.enable_lane_change:
+            self.change_lane_policy()
+        action["steering"] = self.steering_control(self.target_lane_index)
+        action["steering"] = _clip(action["steering"], -self.MAX_STEERING_ANGLE, self.MAX_STEERING_ANGLE)
+        front_vehicle, rear_vehicle = self.road.neighbour_vehicles(self, self.lane_index)
+        action["acceleration"] = self.acceleration(
+            ego_vehicle=self, front_vehicle=front_vehicle, rear_vehicle=rear_vehicle
+        )
+        if self.lane_index != self.target_lane_index:
+            front_vehicle, rear_vehicle = self.road.neighbour_vehicles(self, self.target_lane_index)
+            target_idm_acceleration = self.acceleration(
+                ego_vehicle=self, front_vehicle=front_vehicle, rear_vehicle=rear_vehicle
+            )
+            action["acceleration"] = min(action["acceleration"], target_idm_acceleration)
+        action["acceleration"] = _clip(action["acceleration"], -self.ACC_MAX, self.ACC_MAX)
+        Vehicle.act(self, action)
+
+    def _coordinates(self, lane: AbstractLane) -> tuple[float, float]:
+        index = getattr(self.road, "_neighbour_index", None)
+        return lane.local_coordinates(self.position) if index is None else index.coordinates(lane, self)
+
+    def follow_road(self) -> None:
+        lane = self.road.network.get_lane(self.target_lane_index)
+        if type(lane).after_end is AbstractLane.after_end:  # after_end(position, s) with s already known
+            after_end = lane.after_end(self.position, self._coordinates(lane)[0])
+        else:
+            after_end = lane.after_end(self.position)
+        if after_end:
+            self.target_lane_index = self.road.network.next_lane(
+                self.target_lane_index, route=self.route, position=self.position, np_random=self.road.np_random
+            )
+
+    def steering_control(self, target_lane_index: LaneIndex) -> float:
+        target_lane = self.road.network.get_lane(target_lane_index)
+        lane_coords = self._coordinates(target_lane)
+        lane_next_coords = lane_coords[0] + self.speed * self.TAU_PURSUIT
+        lane_future_heading = target_lane.heading_at(lane_next_coords)
+        lateral_speed_command = -self.KP_LATERAL * lane_coords[1]
+        heading_command = np.arcsin(_clip(lateral_speed_command / utils.not_zero(self.speed), -1, 1))
+        heading_ref = lane_future_heading + _clip(heading_command, -np.pi / 4, np.pi / 4)
+        heading_rate_command = self.KP_HEADING * utils.wrap_to_pi(heading_ref - self.heading)
+        slip_angle = np.arcsin(_clip(self.LENGTH / 2 / utils.not_zero(self.speed) * heading_rate_command, -1, 1))
+        steering_angle = np.arctan(2 * np.tan(slip_angle))
+        steering_angle = _clip(steering_angle, -self.MAX_STEERING_ANGLE, self.MAX_STEERING_ANGLE)
+        return float(steering_angle)
+
+    def acceleration(
+        self, ego_vehicle: Vehicle, front_vehicle: Vehicle | None = None, rear_vehicle: Vehicle | None = None
+    ) -> float:
+        if not ego_vehicle or not isinstance(ego_vehicle, Vehicle):
+            return 0
+        ego_target_speed = getattr(ego_vehicle, "target_speed", 0)
+        if ego_vehicle.lane and ego_vehicle.lane.speed_limit is not None:
+            ego_target_speed = _clip(ego_target_speed, 0, ego_vehicle.lane.speed_limit)
+        acceleration = self.COMFORT_ACC_MAX * (
+            1 - np.power(max(ego_vehicle.speed, 0) / abs(utils.not_zero(ego_target_speed)), self.DELTA)
+        )
+        if front_vehicle:
+            d = ego_vehicle.lane_distance_to(front_vehicle)
+            acceleration -= self.COMFORT_ACC_MAX * np.power(
+                self.desired_gap(ego_vehicle, front_vehicle) / utils.not_zero(d), 2
+            )
+        return acceleration
+
+
+def _clip(value: Any, low: float, high: float) -> Any:
+    """``np.clip`` of a scalar: its ufunc directly for floats (what np.clip ends up calling), else np.clip."""
+    if isinstance(value, float) and isinstance(low, (int, float)) and isinstance(high, (int, float)):
+        return _clip_ufunc(value, low, high)
+    return np.clip(value, low, high)
 
 
 def _collision_candidates(vehicles: list[Vehicle], objects: list[RoadObject], dt: float) -> list[tuple[int, int]]:
