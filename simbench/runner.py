@@ -267,6 +267,11 @@ def _at_fault_collision(world: World) -> bool:
     agents = world.agents
     if not len(agents):
         return False
+    # Boxes can only overlap when their centres are closer than the sum of their half-diagonals: most
+    # steps touch nobody, and this test is ~20x cheaper than classifying (which then sees every agent).
+    reach = 0.5 * (np.hypot(world.ego.length, world.ego.width) + np.hypot(agents.length, agents.width))
+    if np.all(np.hypot(*(agents.xy - world.ego.xy).T) > reach + 1e-6):  # (NaN is never ruled out)
+        return False
     ego = np.array([getattr(world.ego, f) for f in EGO_FIELDS])
     collisions = classify_collisions(
         world.step,

@@ -120,3 +120,26 @@ def test_speed_envelope_matches_the_numpy_scalar_loop() -> None:
             step = stations[i + 1] - stations[i]
             expected[i] = min(expected[i], np.sqrt(expected[i + 1] ** 2 + 2.0 * COMFORT_DECEL * step))
         assert _speed_envelope(stations, headings, limit, top).tobytes() == expected.tobytes()
+
+
+def test_at_fault_check_broad_phase_changes_nothing() -> None:
+    """The runner's bounding-circle shortcut agrees with classifying every agent, touching or not."""
+    from simbench.runner import _at_fault_collision
+    from simbench.scoring import classify_collisions
+    from simbench.trace import EGO_FIELDS
+
+    backend = _backend("highway", True)
+    backend.reset(3)
+    road, ego = backend.road, backend.ego_vehicle
+    road.vehicles.append(Vehicle(road, ego.position + np.array([40.0, 0.0]), ego.heading, 0.0))  # stalled car
+    outcomes = []
+    for _ in range(30):
+        world = backend.step(Control(accel=0.0, steer=0.0))
+        agents = world.agents
+        ego = np.array([getattr(world.ego, f) for f in EGO_FIELDS])
+        fields = (agents.ids, agents.xy, agents.heading, agents.speed, agents.length, agents.width, agents.kind)
+        collisions = classify_collisions(world.step, ego, *fields, world.lanes)
+        expected = any(c.at_fault and not c.static_object for c in collisions)
+        assert _at_fault_collision(world) == expected
+        outcomes.append((bool(collisions), expected))
+    assert (True, True) in outcomes and (False, False) in outcomes
