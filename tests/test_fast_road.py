@@ -143,3 +143,32 @@ def test_at_fault_check_broad_phase_changes_nothing() -> None:
         assert _at_fault_collision(world) == expected
         outcomes.append((bool(collisions), expected))
     assert (True, True) in outcomes and (False, False) in outcomes
+
+
+def test_neighbour_index_breaks_ties_like_highway_env() -> None:
+    """Vehicles at exactly the same longitudinal position, objects, a landmark and a car between lanes:
+    the index picks the same front and rear vehicles as highway-env's scan, on every lane."""
+    from highway_env.vehicle.objects import Landmark
+
+    from simbench.backends.fast_road import _NeighbourIndex
+
+    backend = _backend("highway", True)
+    backend.reset(0)
+    road = backend.road
+    spots = [(0, 100.0), (0, 100.0), (0, 110.0), (0, 120.0), (0, 120.0), (0, 120.0), (1, 100.0), (1, 105.0)]
+    spots += [(1, 105.0), (2, 100.0), (2, 130.0), (3, 90.0)]
+    x0 = backend.ego.x
+    for vehicle, (lane, s) in zip(road.vehicles, spots):
+        vehicle.position = road.network.get_lane(("0", "1", lane)).position(x0 + s, 0.0)
+        vehicle.on_state_update()
+    road.vehicles[len(spots)].position = np.array([x0 + 115.0, 2.0])  # on the line between lanes 0 and 1
+    road.vehicles[len(spots)].on_state_update()
+    road.objects += [Obstacle(road, [x0 + 110.0, 4.0]), Obstacle(road, [x0 + 120.0, 0.0])]
+    road.objects.append(Landmark(road, [x0 + 107.0, 4.0]))
+    lanes = [None] + [("0", "1", i) for i in range(4)]
+    vehicles = road.vehicles
+    expected = {(i, lane): Road.neighbour_vehicles(road, v, lane) for i, v in enumerate(vehicles) for lane in lanes}
+    road._neighbour_index = _NeighbourIndex(road.vehicles + road.objects)
+    for (i, lane), (front, rear) in expected.items():
+        got_front, got_rear = road.neighbour_vehicles(road.vehicles[i], lane)
+        assert got_front is front and got_rear is rear, (i, lane)
