@@ -1,14 +1,15 @@
-"""Exact, faster stand-ins for highway-env's Road, RegulatedRoad and RoadNetwork.
+"""Exact, faster stand-ins for highway-env's Road, RegulatedRoad, RoadNetwork and IDMVehicle.
 
 highway-env's traffic loop is O(N^2) in Python: every IDM vehicle scans every other vehicle to find
 its neighbours (several times per step), every pair of vehicles is tested for collision, every vehicle
 measures its distance to every lane of the map to find its own, and the intersection's right-of-way
 rules re-predict both vehicles of every pair.  The subclasses here do the same computations on fewer
 candidates: an index per lane for the neighbour search, a vectorised broad phase before the pairwise
-tests and lower bounds before the lane distances.  Every value that decides anything is still computed
-by highway-env's own code (``lane.local_coordinates``, ``handle_collisions``, ``distance_with_heading``),
-and candidates are visited in highway-env's order, so episodes are unchanged bit for bit
-(tests/test_fast_road.py compares every vehicle's state at every step).
+tests, lower bounds before the lane distances, lane coordinates computed once per vehicle and lane per
+step.  Every value that decides anything is still computed by highway-env's own code
+(``lane.local_coordinates``, ``handle_collisions``, ``distance_with_heading``; FastIDMVehicle's methods
+are highway-env's with the same operations), and candidates are visited in highway-env's order, so
+episodes are unchanged bit for bit (tests/test_fast_road.py compares every vehicle's state at every step).
 
 Install them with :func:`use_fast_road` right after highway-env builds a road (before its vehicles).
 """
@@ -28,7 +29,11 @@ from highway_env.road.road import LaneIndex, Road, RoadNetwork
 from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Landmark, RoadObject
-from numpy._core.umath import clip as _clip_ufunc
+
+try:  # numpy >= 2
+    from numpy._core.umath import clip as _clip_ufunc
+except ImportError:  # numpy 1.x
+    from numpy.core.umath import clip as _clip_ufunc
 
 # Skipping a candidate needs its bound to exceed the threshold by more than this (m): far more than
 # the rounding difference between a vectorised and a scalar computation of the same distance.

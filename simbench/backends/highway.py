@@ -55,6 +55,7 @@ class _HarnessScene:
 
     @property
     def idm_class(self) -> type[IDMVehicle]:
+        """The class of the IDM vehicles this scene adds itself (FastIDMVehicle on the fast road)."""
         return FastIDMVehicle if self.fast_road else IDMVehicle
 
 
