@@ -29,6 +29,7 @@ def raw_rate(spec, steps: int, seed: int) -> float:
         **spec.traffic,
     }
     env = SCENES[spec.map](config=config)
+    env.fast_road = False  # highway-env's own road, as highway-env ships it
     env.reset(seed=seed)
     started = time.perf_counter()
     for _ in range(steps):
