@@ -140,6 +140,7 @@ class _NeighbourIndex:
         # values keep the lane and object alive, so that their ids stay theirs while the index lives
         self._coordinates: dict[tuple[int, int], tuple[tuple[float, float], AbstractLane, RoadObject]] = {}
         self._lanes: dict[int, tuple[list[tuple[float, int]], list[RoadObject]]] = {}
+        self._motion: dict[int, tuple[np.ndarray, np.ndarray, RoadObject]] = {}
 
     def coordinates(self, lane: AbstractLane, obj: RoadObject) -> tuple[float, float]:
         """``lane.local_coordinates(obj.position)``, computed once per step."""
@@ -148,6 +149,13 @@ class _NeighbourIndex:
         if entry is None:
             entry = self._coordinates[key] = (lane.local_coordinates(obj.position), lane, obj)
         return entry[0]
+
+    def motion(self, obj: RoadObject) -> tuple[np.ndarray, np.ndarray]:
+        """``(obj.velocity, obj.direction)``, computed once per step (speeds and headings do not change either)."""
+        entry = self._motion.get(id(obj))
+        if entry is None:
+            entry = self._motion[id(obj)] = (obj.velocity, obj.direction, obj)
+        return entry[0], entry[1]
 
     def lane(self, lane: AbstractLane) -> tuple[list[tuple[float, int]], list[RoadObject]]:
         """Sorted (s, road order) of the objects on the lane (highway-env's margin of 1 m), and those objects."""
@@ -265,9 +273,10 @@ class IndexedLaneDistance:
 
 class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
     """highway-env's IDM/MOBIL vehicle, minus its overheads: lane coordinates come from the fast road's
-    per-step index, and scalar clips call numpy's clip ufunc directly (``np.clip`` on a scalar spends
-    ~3 us dispatching to that same ufunc).  The three methods below are highway-env 1.12.1's with only
-    those two substitutions; tests/test_fast_road.py checks that episodes stay bit-identical."""
+    per-step index (and so do velocities and directions), and scalar clips call numpy's clip ufunc
+    directly (``np.clip`` on a scalar spends ~3 us dispatching to that same ufunc).  The methods below
+    are highway-env 1.12.1's with only those substitutions; tests/test_fast_road.py checks that
+    episodes stay bit-identical."""
 
     def act(self, action: dict | str | None = None) -> None:
         if self.crashed:
@@ -338,10 +347,22 @@ class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
             )
         return acceleration
 
+    def desired_gap(self, ego_vehicle: Vehicle, front_vehicle: Vehicle | None = None, projected: bool = True) -> float:
+        index = getattr(self.road, "_neighbour_index", None)
+        if index is None or not projected:
+            return super().desired_gap(ego_vehicle, front_vehicle, projected)
+        ego_velocity, ego_direction = index.motion(ego_vehicle)
+        front_velocity, _ = index.motion(front_vehicle)
+        d0 = self.DISTANCE_WANTED
+        tau = self.TIME_WANTED
+        ab = -self.COMFORT_ACC_MAX * self.COMFORT_ACC_MIN
+        dv = np.dot(ego_velocity - front_velocity, ego_direction)
+        return d0 + ego_vehicle.speed * tau + ego_vehicle.speed * dv / (2 * np.sqrt(ab))
+
 
 def _clip(value: Any, low: float, high: float) -> Any:
     """``np.clip`` of a scalar: its ufunc directly for floats (what np.clip ends up calling), else np.clip."""
-    if isinstance(value, float) and isinstance(low, (int, float)) and isinstance(high, (int, float)):
+    if isinstance(value, float):  # the bounds here are numbers: constants or a lane's speed limit
         return _clip_ufunc(value, low, high)
     return np.clip(value, low, high)
 
