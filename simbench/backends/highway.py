@@ -21,16 +21,23 @@ from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Obstacle
 
 from simbench.backends import snapshot
+from simbench.backends.fast_road import FastIDMVehicle, IndexedLaneDistance, use_fast_road
 from simbench.control import Control, bicycle_step
 from simbench.errors import UserError, is_number
 from simbench.geometry import wrap_angle
 from simbench.scenario import ScenarioSpec
 from simbench.world import AgentKind, Agents, Command, EgoState, LaneMap, LaneType, Route, Signal, World
 
+IDM_PATH = "highway_env.vehicle.behavior.IDMVehicle"
+FAST_IDM_PATH = "simbench.backends.fast_road.FastIDMVehicle"
+
 
 class _HarnessScene:
     """Mixin: skip highway-env's reward/info on reset (merge and roundabout crash there with
-    continuous actions, and we score episodes ourselves)."""
+    continuous actions, and we score episodes ourselves), and drive the traffic on the fast road."""
+
+    # simbench.backends.fast_road's exact, faster road; tests turn it off to compare with highway-env's own
+    fast_road = True
 
     def _info(self, obs: Any, action: Any = None) -> dict:
         return {}
@@ -38,22 +45,45 @@ class _HarnessScene:
     def _reward(self, action: Any) -> float:
         return 0.0
 
+    def _install_fast_road(self) -> None:
+        """Called as soon as highway-env has built the road, before it places the vehicles: on the fast
+        road, IDM traffic is made of FastIDMVehicle (a scenario asking for another vehicle type keeps it)."""
+        if self.fast_road:
+            use_fast_road(self.road)
+        if self.config["other_vehicles_type"] in (IDM_PATH, FAST_IDM_PATH):
+            self.config["other_vehicles_type"] = FAST_IDM_PATH if self.fast_road else IDM_PATH
+
+    @property
+    def idm_class(self) -> type[IDMVehicle]:
+        """The class of the IDM vehicles this scene adds itself (FastIDMVehicle on the fast road)."""
+        return FastIDMVehicle if self.fast_road else IDMVehicle
+
 
 class HighwayScene(_HarnessScene, HighwayEnv):
-    pass
+    def _create_road(self) -> None:
+        super()._create_road()
+        self._install_fast_road()
 
 
 class RoundaboutScene(_HarnessScene, RoundaboutEnv):
-    pass
+    def _make_road(self) -> None:
+        super()._make_road()
+        self._install_fast_road()
 
 
 class IntersectionScene(_HarnessScene, IntersectionEnv):
-    pass
+    def _make_road(self) -> None:
+        super()._make_road()
+        self._install_fast_road()
 
 
 class RampMergeEnv(_HarnessScene, MergeGenericEnv):
     """highway-env's merge with a stream of ramp vehicles merging around the ego, and main-road traffic
     at a configurable speed (highway-env's own is 30 m/s, faster than the ego, so nothing would interact)."""
+
+    def _make_road(self) -> None:
+        super()._make_road()
+        self._install_fast_road()
 
     def _make_vehicles(self) -> None:
         super()._make_vehicles()
@@ -70,7 +100,7 @@ class RampMergeEnv(_HarnessScene, MergeGenericEnv):
             longitudinal += self.np_random.uniform(-4.0, 4.0)
             if not 0.0 <= longitudinal <= ramp.length:
                 continue
-            vehicle = IDMVehicle(
+            vehicle = self.idm_class(
                 self.road, ramp.position(longitudinal, 0.0), speed=18.0 + self.np_random.uniform(-2, 2)
             )
             vehicle.target_speed = main_speed + self.np_random.uniform(-2, 2)
@@ -88,14 +118,14 @@ INTERSECTION_DESTINATIONS = {"left": "o3", "straight": "o2", "right": "o1"}
 ROUNDABOUT_RING = {"se", "ex", "ee", "nx", "ne", "wx", "we", "sx"}
 MAX_LANE_LENGTH = 3000.0  # long highway-env lanes (10 km) are cut to a window around the ego
 
-# intersection-v0 overwrites these IDM class attributes on reset; restore them before every
-# reset so an episode does not depend on which scenarios ran before it in the same process.
+# intersection-v0 overwrites these IDM class attributes (of its traffic's class) on reset; restore them
+# before every reset so an episode does not depend on which scenarios ran before it in the same process.
 _IDM_CLASS_DEFAULTS = {
     name: getattr(IDMVehicle, name) for name in ("DISTANCE_WANTED", "COMFORT_ACC_MAX", "COMFORT_ACC_MIN", "TIME_WANTED")
 }
 
 
-class HarnessEgo(Vehicle):
+class HarnessEgo(IndexedLaneDistance, Vehicle):
     """A highway-env vehicle whose state the harness sets; it never moves by itself."""
 
     def step(self, dt: float) -> None:
@@ -103,6 +133,11 @@ class HarnessEgo(Vehicle):
 
     def act(self, action: Any = None) -> None:
         pass
+
+    def predict_trajectory_constant_speed(self, times: np.ndarray) -> tuple[list[np.ndarray], list[float]]:
+        """The current pose at every time: what highway-env's version returns for a vehicle whose step
+        does not move it, without its deep copy of the whole road (the intersection asks once per pair)."""
+        return [self.position.copy() for _ in times], [self.heading for _ in times]
 
 
 def _lane_type(scene: str, index: tuple[str, str, int], lane: AbstractLane) -> LaneType:
@@ -218,6 +253,8 @@ class HighwayBackend:
     def reset(self, seed: int) -> World:
         for name, value in _IDM_CLASS_DEFAULTS.items():
             setattr(IDMVehicle, name, value)
+            if name in vars(FastIDMVehicle):  # set there by an intersection reset on the fast road
+                delattr(FastIDMVehicle, name)
         rng = np.random.default_rng(seed)
         command = self.spec.command
         if command == "random":

@@ -1,0 +1,437 @@
+"""Exact, faster stand-ins for highway-env's Road, RegulatedRoad, RoadNetwork and IDMVehicle.
+
+highway-env's traffic loop is O(N^2) in Python: every IDM vehicle scans every other vehicle to find
+its neighbours (several times per step), every pair of vehicles is tested for collision, every vehicle
+measures its distance to every lane of the map to find its own, and the intersection's right-of-way
+rules re-predict both vehicles of every pair.  The subclasses here do the same computations on fewer
+candidates: an index per lane for the neighbour search, a vectorised broad phase before the pairwise
+tests, lower bounds before the lane distances, lane coordinates computed once per vehicle and lane per
+step.  Every value that decides anything is still computed by highway-env's own code
+(``lane.local_coordinates``, ``handle_collisions``, ``distance_with_heading``; FastIDMVehicle's methods
+are highway-env's with the same operations), and candidates are visited in highway-env's order, so
+episodes are unchanged bit for bit (tests/test_fast_road.py compares every vehicle's state at every step).
+
+Install them with :func:`use_fast_road` right after highway-env builds a road (before its vehicles).
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+import weakref
+from typing import Any
+
+import numpy as np
+from highway_env import utils
+from highway_env.road.lane import AbstractLane, CircularLane, SineLane, StraightLane
+from highway_env.road.regulation import RegulatedRoad
+from highway_env.road.road import LaneIndex, Road, RoadNetwork
+from highway_env.vehicle.behavior import IDMVehicle
+from highway_env.vehicle.kinematics import Vehicle
+from highway_env.vehicle.objects import Landmark, RoadObject
+
+try:  # numpy >= 2
+    from numpy._core.umath import clip as _clip_ufunc
+except ImportError:  # numpy 1.x
+    from numpy.core.umath import clip as _clip_ufunc
+
+# Skipping a candidate needs its bound to exceed the threshold by more than this (m): far more than
+# the rounding difference between a vectorised and a scalar computation of the same distance.
+SLACK = 1e-3
+
+
+class FastRoadNetwork(RoadNetwork):
+    """RoadNetwork whose closest-lane search skips lanes that are provably farther than the best one."""
+
+    def add_lane(self, _from: str, _to: str, lane: AbstractLane) -> None:
+        super().add_lane(_from, _to, lane)
+        self.__dict__.pop("_lane_table", None)
+
+    def get_closest_lane_index(self, position: np.ndarray, heading: float | None = None) -> LaneIndex:
+        """Same result as highway-env's scan of every lane (first lane of least distance in graph order).
+
+        A lane's distance (|lateral| + distance past its ends + heading error) is never less than the
+        Euclidean distance from the position to the lane's bounding box, so lanes are evaluated in order
+        of that bound and the search stops once the bound exceeds the best distance found.
+        """
+        x, y = float(position[0]), float(position[1])
+        if not (math.isfinite(x) and math.isfinite(y) and (heading is None or math.isfinite(heading))):
+            return super().get_closest_lane_index(position, heading)  # NaN ordering: highway-env's argmin
+        indexes, lanes, boxes = self.__dict__.get("_lane_table") or self._build_lane_table()
+        bounds = sorted(
+            (math.hypot(max(x0 - x, x - x1, 0.0), max(y0 - y, y - y1, 0.0)) - SLACK, i)
+            for i, (x0, y0, x1, y1) in enumerate(boxes)
+        )
+        best, best_distance = -1, math.inf
+        for bound, i in bounds:
+            if bound > best_distance:
+                break
+            distance = lanes[i].distance_with_heading(position, heading)
+            if distance != distance:  # a degenerate lane: highway-env's argmin picks the first NaN
+                return super().get_closest_lane_index(position, heading)
+            if distance < best_distance or (distance == best_distance and i < best):
+                best, best_distance = i, distance
+        if best < 0:  # no finite distance at all: let highway-env decide
+            return super().get_closest_lane_index(position, heading)
+        return indexes[best]
+
+    def _build_lane_table(self) -> tuple[list[LaneIndex], list[AbstractLane], list[tuple[float, ...]]]:
+        indexes, lanes, boxes = [], [], []
+        for _from, to_dict in self.graph.items():
+            for _to, road_lanes in to_dict.items():
+                for _id, lane in enumerate(road_lanes):
+                    indexes.append((_from, _to, _id))
+                    lanes.append(lane)
+                    boxes.append(_bounding_box(lane))
+        table = (indexes, lanes, boxes)
+        self._lane_table = table
+        return table
+
+
+_BOXES: weakref.WeakKeyDictionary[AbstractLane, tuple[float, float, float, float]] = weakref.WeakKeyDictionary()
+
+
+def _bounding_box(lane: AbstractLane) -> tuple[float, float, float, float]:
+    """The lane's :func:`_centre_line_box`, computed once per lane."""
+    box = _BOXES.get(lane)
+    if box is None:
+        box = _BOXES[lane] = _centre_line_box(lane)
+    return box
+
+
+def _centre_line_box(lane: AbstractLane) -> tuple[float, float, float, float]:
+    """(x_min, y_min, x_max, y_max) containing every point of the lane's centre line (s in [0, length]).
+
+    For these lane types |lateral| + distance past the ends is at least the Euclidean distance to the
+    centre line (sine lanes: to the band of +-amplitude around their base line), so the distance to this
+    box bounds ``distance_with_heading`` from below.  Unknown lane types get an unbounded box (bound 0).
+    """
+    if type(lane) is SineLane:
+        offset = abs(lane.amplitude) * lane.direction_lateral
+        points = np.array([lane.start + offset, lane.start - offset, lane.end + offset, lane.end - offset])
+        margin = 0.0
+    elif type(lane) is StraightLane:
+        points, margin = np.array([lane.start, lane.end]), 0.0
+    elif type(lane) is CircularLane and lane.length >= 0:
+        n = 64
+        points = np.array([lane.position(s, 0.0) for s in np.linspace(0.0, lane.length, n + 1)])
+        # the arc between two samples bulges out of their chord by at most the sagitta
+        margin = lane.radius * (1.0 - np.cos(0.5 * lane.length / lane.radius / n))
+    else:
+        return (-np.inf, -np.inf, np.inf, np.inf)
+    low, high = points.min(axis=0) - margin, points.max(axis=0) + margin
+    if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):  # degenerate lane: always evaluated
+        return (-np.inf, -np.inf, np.inf, np.inf)
+    return (float(low[0]), float(low[1]), float(high[0]), float(high[1]))
+
+
+class _NeighbourIndex:
+    """Lane-local coordinates of the road's vehicles and objects, and per lane asked about, those on it
+    sorted by their longitudinal coordinate.
+
+    Valid while no position changes: highway-env's ``Road.act`` only decides actions, so one index
+    (built lazily) serves every vehicle of a step and is dropped before the vehicles move.  Only
+    objects that a vectorised test cannot rule out go through the lane's own ``on_lane`` test.
+    """
+
+    def __init__(self, objects: list[RoadObject]) -> None:
+        self.objects = [o for o in objects if not isinstance(o, Landmark)]
+        self.xy = np.array([o.position for o in self.objects], dtype=float).reshape(-1, 2)
+        # values keep the lane and object alive, so that their ids stay theirs while the index lives
+        self._coordinates: dict[tuple[int, int], tuple[tuple[float, float], AbstractLane, RoadObject]] = {}
+        self._lanes: dict[int, tuple[list[tuple[float, int]], list[RoadObject]]] = {}
+        self._motion: dict[int, tuple[np.ndarray, np.ndarray, RoadObject]] = {}
+
+    def coordinates(self, lane: AbstractLane, obj: RoadObject) -> tuple[float, float]:
+        """``lane.local_coordinates(obj.position)``, computed once per step."""
+        key = (id(lane), id(obj))
+        entry = self._coordinates.get(key)
+        if entry is None:
+            entry = self._coordinates[key] = (lane.local_coordinates(obj.position), lane, obj)
+        return entry[0]
+
+    def motion(self, obj: RoadObject) -> tuple[np.ndarray, np.ndarray]:
+        """``(obj.velocity, obj.direction)``, computed once per step (speeds and headings do not change either)."""
+        entry = self._motion.get(id(obj))
+        if entry is None:
+            entry = self._motion[id(obj)] = (obj.velocity, obj.direction, obj)
+        return entry[0], entry[1]
+
+    def lane(self, lane: AbstractLane) -> tuple[list[tuple[float, int]], list[RoadObject]]:
+        """Sorted (s, road order) of the objects on the lane (highway-env's margin of 1 m), and those objects."""
+        entry = self._lanes.get(id(lane))
+        if entry is None:
+            rows = []
+            for order in np.flatnonzero(_maybe_on_lane(lane, self.xy)).tolist():
+                obj = self.objects[order]
+                s, lateral = self.coordinates(lane, obj)
+                if lane.on_lane(obj.position, s, lateral, margin=1):
+                    rows.append((s, order))
+            rows.sort()
+            entry = self._lanes[id(lane)] = (rows, [self.objects[order] for _, order in rows])
+        return entry
+
+    def neighbours(self, lane: AbstractLane, vehicle: RoadObject) -> tuple[RoadObject | None, RoadObject | None]:
+        """highway-env's choice: the nearest ahead (s_v >= s; ties: the last in road order) and the
+        nearest behind (s_v < s; ties: the first in road order), never the vehicle itself."""
+        rows, members = self.lane(lane)
+        s = self.coordinates(lane, vehicle)[0]
+        if s != s:  # NaN compares false with everything: highway-env finds nobody
+            return None, None
+        start = bisect.bisect_left(rows, (s, -1))
+        front = None
+        front_s = None
+        for k in range(start, len(rows)):
+            if members[k] is vehicle:
+                continue
+            if front_s is not None and rows[k][0] != front_s:
+                break
+            front, front_s = members[k], rows[k][0]
+        rear = None
+        rear_s = None
+        for k in range(start - 1, -1, -1):
+            if members[k] is vehicle:
+                continue
+            if rear_s is not None and rows[k][0] != rear_s:
+                break
+            rear, rear_s = members[k], rows[k][0]
+        return front, rear
+
+
+def _maybe_on_lane(lane: AbstractLane, xy: np.ndarray) -> np.ndarray:
+    """False where ``lane.on_lane(position, margin=1)`` is surely false (with SLACK to spare).
+
+    On the lane means |lateral| <= width / 2 + 1 and -VEHICLE_LENGTH <= s < length + VEHICLE_LENGTH:
+    for a straight lane test that directly; otherwise the position is within width / 2 + 1 +
+    VEHICLE_LENGTH of the centre line, hence of its bounding box.
+    """
+    if type(lane) is StraightLane:
+        delta = xy - lane.start
+        s, lateral = delta @ lane.direction, delta @ lane.direction_lateral
+        return (
+            (np.abs(lateral) <= lane.width / 2 + 1 + SLACK)
+            & (s >= -lane.VEHICLE_LENGTH - SLACK)
+            & (s < lane.length + lane.VEHICLE_LENGTH + SLACK)
+        )
+    if type(lane) not in (SineLane, CircularLane):
+        return np.ones(len(xy), dtype=bool)
+    x0, y0, x1, y1 = _bounding_box(lane)
+    dx = np.maximum(np.maximum(x0 - xy[:, 0], xy[:, 0] - x1), 0.0)
+    dy = np.maximum(np.maximum(y0 - xy[:, 1], xy[:, 1] - y1), 0.0)
+    return ~(np.hypot(dx, dy) > lane.width / 2 + 1 + lane.VEHICLE_LENGTH + SLACK)
+
+
+class FastRoad(Road):
+    """highway-env's Road with an indexed neighbour search and a broad phase before collision tests."""
+
+    _neighbour_index: _NeighbourIndex | None = None
+
+    def act(self) -> None:
+        """Decide every vehicle's action; positions do not move meanwhile, so one index serves them all."""
+        self._neighbour_index = _NeighbourIndex(self.vehicles + self.objects)
+        try:
+            super().act()
+        finally:
+            self._neighbour_index = None
+
+    def neighbour_vehicles(
+        self, vehicle: Vehicle, lane_index: LaneIndex | None = None
+    ) -> tuple[RoadObject | None, RoadObject | None]:
+        index = self._neighbour_index
+        if index is None or self.neighbour_vehicles_connected_lanes:
+            return super().neighbour_vehicles(vehicle, lane_index)
+        lane_index = lane_index or vehicle.lane_index
+        if not lane_index:
+            return None, None
+        return index.neighbours(self.network.get_lane(lane_index), vehicle)
+
+    def step(self, dt: float) -> None:
+        """Move every vehicle, then test for collision only the pairs whose bounding circles can touch.
+
+        highway-env's ``_is_colliding`` returns "no collision" without side effect when the centres are
+        farther apart than (diagonal_1 + diagonal_2) / 2 + speed_1 * dt; the other pairs go through
+        ``handle_collisions`` in highway-env's order (each vehicle with the later vehicles, then objects).
+        """
+        for vehicle in self.vehicles:
+            vehicle.step(dt)
+        for i, j in _collision_candidates(self.vehicles, self.objects, dt):
+            other = self.vehicles[j] if j < len(self.vehicles) else self.objects[j - len(self.vehicles)]
+            self.vehicles[i].handle_collisions(other, dt)
+
+
+class IndexedLaneDistance:
+    """Vehicle mixin: ``lane_distance_to`` from the fast road's per-step coordinates while it decides
+    actions (IDM asks it for every leader, MOBIL for every candidate), highway-env's otherwise."""
+
+    def lane_distance_to(self, other: RoadObject, lane: AbstractLane | None = None) -> float:
+        index = getattr(self.road, "_neighbour_index", None)
+        lane = lane or self.lane
+        if index is None or not other or lane is None:
+            return super().lane_distance_to(other, lane)
+        return index.coordinates(lane, other)[0] - index.coordinates(lane, self)[0]
+
+
+class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
+    """highway-env's IDM/MOBIL vehicle, minus its overheads: lane coordinates come from the fast road's
+    per-step index (and so do velocities and directions), and scalar clips call numpy's clip ufunc
+    directly (``np.clip`` on a scalar spends ~3 us dispatching to that same ufunc).  The methods below
+    are highway-env 1.12.1's with only those substitutions; tests/test_fast_road.py checks that
+    episodes stay bit-identical."""
+
+    def act(self, action: dict | str | None = None) -> None:
+        if self.crashed:
+            return
+        action = {}
+        self.follow_road()
+        if self.enable_lane_change:
+            self.change_lane_policy()
+        action["steering"] = self.steering_control(self.target_lane_index)
+        action["steering"] = _clip(action["steering"], -self.MAX_STEERING_ANGLE, self.MAX_STEERING_ANGLE)
+        front_vehicle, rear_vehicle = self.road.neighbour_vehicles(self, self.lane_index)
+        action["acceleration"] = self.acceleration(
+            ego_vehicle=self, front_vehicle=front_vehicle, rear_vehicle=rear_vehicle
+        )
+        if self.lane_index != self.target_lane_index:
+            front_vehicle, rear_vehicle = self.road.neighbour_vehicles(self, self.target_lane_index)
+            target_idm_acceleration = self.acceleration(
+                ego_vehicle=self, front_vehicle=front_vehicle, rear_vehicle=rear_vehicle
+            )
+            action["acceleration"] = min(action["acceleration"], target_idm_acceleration)
+        action["acceleration"] = _clip(action["acceleration"], -self.ACC_MAX, self.ACC_MAX)
+        Vehicle.act(self, action)
+
+    def _coordinates(self, lane: AbstractLane) -> tuple[float, float]:
+        index = getattr(self.road, "_neighbour_index", None)
+        return lane.local_coordinates(self.position) if index is None else index.coordinates(lane, self)
+
+    def follow_road(self) -> None:
+        lane = self.road.network.get_lane(self.target_lane_index)
+        if type(lane).after_end is AbstractLane.after_end:  # after_end(position, s) with s already known
+            after_end = lane.after_end(self.position, self._coordinates(lane)[0])
+        else:
+            after_end = lane.after_end(self.position)
+        if after_end:
+            self.target_lane_index = self.road.network.next_lane(
+                self.target_lane_index, route=self.route, position=self.position, np_random=self.road.np_random
+            )
+
+    def steering_control(self, target_lane_index: LaneIndex) -> float:
+        target_lane = self.road.network.get_lane(target_lane_index)
+        lane_coords = self._coordinates(target_lane)
+        lane_next_coords = lane_coords[0] + self.speed * self.TAU_PURSUIT
+        lane_future_heading = target_lane.heading_at(lane_next_coords)
+        lateral_speed_command = -self.KP_LATERAL * lane_coords[1]
+        heading_command = np.arcsin(_clip(lateral_speed_command / utils.not_zero(self.speed), -1, 1))
+        heading_ref = lane_future_heading + _clip(heading_command, -np.pi / 4, np.pi / 4)
+        heading_rate_command = self.KP_HEADING * utils.wrap_to_pi(heading_ref - self.heading)
+        slip_angle = np.arcsin(_clip(self.LENGTH / 2 / utils.not_zero(self.speed) * heading_rate_command, -1, 1))
+        steering_angle = np.arctan(2 * np.tan(slip_angle))
+        steering_angle = _clip(steering_angle, -self.MAX_STEERING_ANGLE, self.MAX_STEERING_ANGLE)
+        return float(steering_angle)
+
+    def acceleration(
+        self, ego_vehicle: Vehicle, front_vehicle: Vehicle | None = None, rear_vehicle: Vehicle | None = None
+    ) -> float:
+        if not ego_vehicle or not isinstance(ego_vehicle, Vehicle):
+            return 0
+        ego_target_speed = getattr(ego_vehicle, "target_speed", 0)
+        if ego_vehicle.lane and ego_vehicle.lane.speed_limit is not None:
+            ego_target_speed = _clip(ego_target_speed, 0, ego_vehicle.lane.speed_limit)
+        acceleration = self.COMFORT_ACC_MAX * (
+            1 - np.power(max(ego_vehicle.speed, 0) / abs(utils.not_zero(ego_target_speed)), self.DELTA)
+        )
+        if front_vehicle:
+            d = ego_vehicle.lane_distance_to(front_vehicle)
+            acceleration -= self.COMFORT_ACC_MAX * np.power(
+                self.desired_gap(ego_vehicle, front_vehicle) / utils.not_zero(d), 2
+            )
+        return acceleration
+
+    def desired_gap(self, ego_vehicle: Vehicle, front_vehicle: Vehicle | None = None, projected: bool = True) -> float:
+        index = getattr(self.road, "_neighbour_index", None)
+        if index is None or not projected:
+            return super().desired_gap(ego_vehicle, front_vehicle, projected)
+        ego_velocity, ego_direction = index.motion(ego_vehicle)
+        front_velocity, _ = index.motion(front_vehicle)
+        d0 = self.DISTANCE_WANTED
+        tau = self.TIME_WANTED
+        ab = -self.COMFORT_ACC_MAX * self.COMFORT_ACC_MIN
+        dv = np.dot(ego_velocity - front_velocity, ego_direction)
+        return d0 + ego_vehicle.speed * tau + ego_vehicle.speed * dv / (2 * np.sqrt(ab))
+
+
+def _clip(value: Any, low: float, high: float) -> Any:
+    """``np.clip`` of a scalar: its ufunc directly for floats (what np.clip ends up calling), else np.clip."""
+    if isinstance(value, float):  # the bounds here are numbers: constants or a lane's speed limit
+        return _clip_ufunc(value, low, high)
+    return np.clip(value, low, high)
+
+
+def _collision_candidates(vehicles: list[Vehicle], objects: list[RoadObject], dt: float) -> list[tuple[int, int]]:
+    """(vehicle, other) index pairs, row-major, that the bounding-circle test cannot rule out;
+    other indexes past the vehicles are objects."""
+    n = len(vehicles)
+    if n == 0:
+        return []
+    everything = vehicles + objects
+    xy = np.array([o.position for o in everything], dtype=float).reshape(-1, 2)
+    diagonal = np.array([o.diagonal for o in everything], dtype=float)
+    speed = np.array([v.speed for v in vehicles], dtype=float)
+    distance = np.sqrt(((xy[:n, None, :] - xy[None, :, :]) ** 2).sum(axis=-1))
+    reach = 0.5 * (diagonal[:n, None] + diagonal[None, :]) + speed[:, None] * dt
+    candidate = ~(distance > reach + SLACK)  # NaN stays a candidate, as in highway-env
+    candidate[:, :n] &= np.triu(np.ones((n, n), dtype=bool), k=1)
+    return list(zip(*(index.tolist() for index in np.nonzero(candidate))))
+
+
+class FastRegulatedRoad(RegulatedRoad, FastRoad):
+    """The intersection's RegulatedRoad on FastRoad, with each vehicle's predicted trajectory computed
+    once per round of right-of-way rules instead of once per pair of vehicles."""
+
+    _predictions: dict[int, tuple[Any, Any, np.ndarray]] | None = None
+
+    def enforce_road_rules(self) -> None:
+        self._predictions = {}
+        try:
+            super().enforce_road_rules()
+        finally:
+            self._predictions = None
+
+    def is_conflict_possible(self, v1: Vehicle, v2: Vehicle, horizon: int = 3, step: float = 0.25) -> bool:
+        """highway-env's test on cached predictions; a pair never within v1.LENGTH is ruled out at once."""
+        if self._predictions is None:
+            return RegulatedRoad.is_conflict_possible(v1, v2, horizon, step)
+        positions_1, headings_1, xy_1 = self._predicted(v1, horizon, step)
+        positions_2, headings_2, xy_2 = self._predicted(v2, horizon, step)
+        if len(xy_1) == len(xy_2) and bool(np.all(np.hypot(*(xy_2 - xy_1).T) > v1.LENGTH + SLACK)):
+            return False
+        for position_1, heading_1, position_2, heading_2 in zip(positions_1, headings_1, positions_2, headings_2):
+            if np.linalg.norm(position_2 - position_1) > v1.LENGTH:
+                continue
+            if utils.rotated_rectangles_intersect(
+                (position_1, 1.5 * v1.LENGTH, 0.9 * v1.WIDTH, heading_1),
+                (position_2, 1.5 * v2.LENGTH, 0.9 * v2.WIDTH, heading_2),
+            ):
+                return True
+        return False
+
+    def _predicted(self, vehicle: Vehicle, horizon: int, step: float) -> tuple[Any, Any, np.ndarray]:
+        key = id(vehicle)
+        if key not in self._predictions:
+            positions, headings = vehicle.predict_trajectory_constant_speed(np.arange(step, horizon, step))
+            xy = np.array(positions, dtype=float).reshape(-1, 2)
+            self._predictions[key] = (positions, headings, xy)
+        return self._predictions[key]
+
+
+def use_fast_road(road: Road) -> Road:
+    """Turn highway-env's freshly built road (and its network) into the fast equivalents, in place."""
+    if type(road) is Road:
+        road.__class__ = FastRoad
+    elif type(road) is RegulatedRoad:
+        road.__class__ = FastRegulatedRoad
+    else:
+        raise TypeError(f"no fast road for {type(road).__name__}")
+    if type(road.network) is RoadNetwork:
+        road.network.__class__ = FastRoadNetwork
+    return road
