@@ -86,6 +86,9 @@ def current_lane(world: World) -> int:
     lanes = world.lanes
     ego = world.ego
     member = np.nonzero(lanes.lane_membership(ego.xy[None])[0])[0]
+    on_route = np.isin(member, world.route.lanes)
+    if on_route.any():  # at a fork, a connector that leaves the route (a roundabout exit) is not our lane
+        member = member[on_route | (lanes.types[member] != LaneType.JUNCTION)]
     candidates = member if len(member) else np.arange(len(lanes))
     best, best_cost = int(candidates[0]), np.inf
     for lane in candidates:
