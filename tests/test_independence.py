@@ -81,3 +81,24 @@ def test_a_second_live_sumo_simulation_is_refused_naming_subprocvecenv():
     obs, _ = second.reset(seed=0)  # the first has released libsumo
     assert second.observation_space.contains(obs)
     second.close()
+
+
+def test_episodes_on_a_reused_loop_score_as_on_fresh_ones(tmp_path, monkeypatch):
+    """The runner's worker reuses one loop across episodes (sumo-intersection draws its route per seed): the
+    teacher, which reads the structured scene, must drive each episode as in a fresh process."""
+    import simbench.runner as runner
+
+    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path))
+    seeds = range(1000, 1004)
+    reused = [run_episode(Job("teacher", "sumo-intersection", seed)) for seed in seeds]
+    fresh = []
+    for seed in seeds:
+        monkeypatch.setattr(runner, "_WORKER_LOOP", None)
+        fresh.append(run_episode(Job("teacher", "sumo-intersection", seed)))
+    for a, b in zip(reused, fresh):
+        assert (a["seed"], a["steps"], a["pdms"], a["progress_m"]) == (
+            b["seed"],
+            b["steps"],
+            b["pdms"],
+            b["progress_m"],
+        )
