@@ -172,6 +172,9 @@ def leaderboard(
         None, "--plot", help="Write a figure here (e.g. leaderboard.png): PDMS with 95% bootstrap CIs, sub-metrics."
     ),
     markdown: Path | None = typer.Option(None, "--markdown", help="Write the leaderboard as a Markdown table."),
+    summary: Path | None = typer.Option(
+        None, "--summary", help="Write a compact Markdown table: per agent, mean PDMS [95% CI] and PDMS per scenario."
+    ),
     paired: tuple[str, str] | None = typer.Option(
         None, "--paired", help="Two agents A B: print the per-seed difference A - B of PDMS with its 95% interval."
     ),
@@ -181,7 +184,14 @@ def leaderboard(
     The CSV ends with 95% percentile-bootstrap intervals of PDMS and of the at-fault rate."""
     from rich.console import Console
 
-    from simbench.leaderboard import build_leaderboard, paired_difference, read_results, write_csv, write_markdown
+    from simbench.leaderboard import (
+        build_leaderboard,
+        paired_difference,
+        read_results,
+        write_csv,
+        write_markdown,
+        write_summary,
+    )
 
     console = Console(width=None if sys.stdout.isatty() else 160)
     try:
@@ -201,6 +211,9 @@ def leaderboard(
     if markdown:
         write_markdown(rows, markdown)
         typer.echo(f"wrote {markdown}")
+    if summary:
+        write_summary(rows, summary)
+        typer.echo(f"wrote {summary}")
     if plot:
         from simbench.plot import plot_leaderboard
 

@@ -223,3 +223,22 @@ def write_markdown(rows: list[dict[str, Any]], path: str | Path) -> None:
     for row in rows:
         lines.append("| " + " | ".join(_cell(row[c], 3) or "-" for c in columns) + " |")
     Path(path).write_text("\n".join(lines) + "\n")
+
+
+def write_summary(rows: list[dict[str, Any]], path: str | Path) -> None:
+    """One line per agent: its mean PDMS with the 95% interval, then its PDMS on every scenario (Markdown)."""
+    scenarios = sorted({r["scenario"] for r in rows} - {"mean"})
+    by_agent: dict[str, dict[str, dict[str, Any]]] = defaultdict(dict)
+    for row in rows:
+        by_agent[row["agent"]][row["scenario"]] = row
+    lines = ["| agent | mean PDMS [95% CI] | at fault | " + " | ".join(scenarios) + " |"]
+    lines.append("|---|---|---|" + "---|" * len(scenarios))
+    order = sorted(by_agent, key=lambda a: -(by_agent[a].get("mean") or next(iter(by_agent[a].values())))["pdms"])
+    for agent in order:
+        cells = by_agent[agent]
+        mean = cells.get("mean") or next(iter(cells.values()))
+        interval = f"{mean['pdms']:.3f} [{mean['pdms_ci_low']:.3f}, {mean['pdms_ci_high']:.3f}]"
+        at_fault = _cell(mean["at_fault_rate"], 3) or "-"
+        per_scenario = [_cell(cells[s]["pdms"], 3) if s in cells else "" for s in scenarios]
+        lines.append(f"| {agent} | {interval} | {at_fault} | " + " | ".join(per_scenario) + " |")
+    Path(path).write_text("\n".join(lines) + "\n")

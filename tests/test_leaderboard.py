@@ -82,3 +82,15 @@ def test_paired_difference_over_scenarios_and_unknown_agents() -> None:
     assert rows[-1]["difference"] == pytest.approx(0.25)
     with pytest.raises(UserError, match="no episodes of agent 'c'"):
         paired_difference(records, "a", "c")
+
+
+def test_summary_has_one_line_per_agent_best_first(tmp_path) -> None:
+    from simbench.leaderboard import write_summary
+
+    records = [record("weak", sc, s, 0.2) for sc in ("merge", "highway") for s in range(4)]
+    records += [record("strong", sc, s, 0.9 if sc == "merge" else 0.7) for sc in ("merge", "highway") for s in range(4)]
+    write_summary(build_leaderboard(records), tmp_path / "summary.md")
+    lines = (tmp_path / "summary.md").read_text().splitlines()
+    assert lines[0] == "| agent | mean PDMS [95% CI] | at fault | highway | merge |"
+    assert lines[2] == "| strong | 0.800 [0.800, 0.800] | 0.000 | 0.700 | 0.900 |"
+    assert lines[3].startswith("| weak | 0.200 ")
