@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import os
+import sys
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -62,6 +64,8 @@ def registered_agents() -> dict[str, str]:
 
 def _import(target: str) -> type:
     module_name, _, class_name = target.partition(":")
+    if "" not in sys.path and os.getcwd() not in sys.path:
+        sys.path.append(os.getcwd())  # `--agent my_agent:MyAgent` finds my_agent.py here, as `python -m` would
     try:
         module = importlib.import_module(module_name)
     except ImportError as error:
