@@ -150,6 +150,7 @@ class ClosedLoop:
     def __init__(self, spec: ScenarioSpec, inputs: frozenset[str]) -> None:
         self.spec = spec
         self.inputs = inputs  # may change between episodes (the runner's worker reuses one loop for every agent)
+        self.structured, self.bev = StructuredObserver(), BevRenderer()
         self.backend: Backend | None = None  # built at the first reset, rebuilt after a simulator fault
         # Data collection injects noise into the executed control to record recoveries (None: clean).
         self.control_noise: Callable[[Control], Control] | None = None
@@ -159,9 +160,6 @@ class ClosedLoop:
         if self.backend is None:
             self.backend = make_backend(self.spec)
         self.tracker = Tracker(self.spec.dt)
-        # Fresh observers every episode: they cache what they draw from the lane map (the route among it),
-        # and a SUMO backend keeps one LaneMap object for every episode while the route changes per seed.
-        self.structured, self.bev = StructuredObserver(), BevRenderer()
         try:
             world = self.backend.reset(seed)
         except Exception as error:

@@ -256,3 +256,19 @@ def test_learners_see_every_light_the_expert_stops_for(at_stop_line: World, sign
 
 def test_bev_deterministic(bev) -> None:
     np.testing.assert_array_equal(BevRenderer()(rollout(), 10.0), bev)
+
+
+def test_observers_redraw_the_route_when_only_the_route_changes(history) -> None:
+    """A SUMO backend keeps one LaneMap for every episode while the route changes per seed: the observers'
+    per-map caches must follow the route as well as the lanes."""
+    structured_observer, renderer = StructuredObserver(), BevRenderer()
+    world = history[-1]
+    route_feature = structured_observer(history).lanes[..., -2]  # 1 on the route's lanes
+    route_pixels = renderer(history)[CHANNELS.index("route")]
+    other = [lane for lane in range(len(world.lanes)) if lane not in world.route.lanes][:1]
+    rerouted = dataclasses.replace(
+        world, route=type(world.route).from_lanes(world.lanes, tuple(other), world.route.command)
+    )
+    again = [*history[:-1], rerouted]
+    assert not np.array_equal(structured_observer(again).lanes[..., -2], route_feature)
+    assert not np.array_equal(renderer(again)[CHANNELS.index("route")], route_pixels)

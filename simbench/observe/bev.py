@@ -78,7 +78,7 @@ class BevRenderer:
     def __init__(self, config: BevConfig = BevConfig()) -> None:
         self.config = config
         self._map: _MapImage | None = None
-        self._map_for: object = None
+        self._map_for: tuple | None = None
         self.centre = np.array([config.size / 2.0, config.size / 2.0 + config.ego_offset * config.size])
 
     def to_pixels(self, local_xy: np.ndarray) -> np.ndarray:
@@ -89,9 +89,9 @@ class BevRenderer:
     def __call__(self, history: Sequence[World], physics_hz: float = 10.0) -> np.ndarray:
         world = history[-1]
         cfg = self.config
-        if self._map_for is not world.lanes:
+        if not (self._map_for and self._map_for[0] is world.lanes and self._map_for[1] is world.route):
             self._map = _MapImage(world, cfg)
-            self._map_for = world.lanes
+            self._map_for = (world.lanes, world.route)  # the image draws the route as well as the lanes
         raster = np.zeros((len(CHANNELS), cfg.size, cfg.size), dtype=np.uint8)
         self._static(world, raster)
         stride = max(1, int(round(cfg.history_stride_s * physics_hz)))

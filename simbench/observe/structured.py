@@ -102,7 +102,7 @@ class StructuredObserver:
     def __init__(self, config: StructuredConfig = StructuredConfig()) -> None:
         self.config = config
         self._chunks: _LaneChunks | None = None
-        self._chunks_for: object = None
+        self._chunks_for: tuple | None = None
 
     def history_frames(self, history: Sequence[World], physics_hz: float) -> list[World | None]:
         """The T Worlds at history_stride_s spacing ending now (None before the episode began)."""
@@ -178,9 +178,9 @@ class StructuredObserver:
 
     def _lanes(self, world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         cfg = self.config
-        if self._chunks_for is not world.lanes:
+        if not (self._chunks_for and self._chunks_for[0] is world.lanes and self._chunks_for[1] is world.route):
             self._chunks = _LaneChunks(world, cfg)
-            self._chunks_for = world.lanes
+            self._chunks_for = (world.lanes, world.route)  # the chunks mark the route's lanes as well
         chunks = self._chunks
         out = np.zeros((cfg.max_lanes, cfg.lane_points, LANE_FEATURES), dtype=np.float32)
         mask = np.zeros((cfg.max_lanes, cfg.lane_points), dtype=bool)
