@@ -233,10 +233,10 @@ def write_summary(rows: list[dict[str, Any]], path: str | Path) -> None:
         by_agent[row["agent"]][row["scenario"]] = row
     lines = ["| agent | mean PDMS [95% CI] | at fault | " + " | ".join(scenarios) + " |"]
     lines.append("|---|---|---|" + "---|" * len(scenarios))
-    order = sorted(by_agent, key=lambda a: -(by_agent[a].get("mean") or next(iter(by_agent[a].values())))["pdms"])
-    for agent in order:
-        cells = by_agent[agent]
-        mean = cells.get("mean") or next(iter(cells.values()))
+    # An agent's headline is its mean row, or its only scenario's row.
+    headline = {agent: cells.get("mean") or next(iter(cells.values())) for agent, cells in by_agent.items()}
+    for agent in sorted(by_agent, key=lambda a: -headline[a]["pdms"]):
+        cells, mean = by_agent[agent], headline[agent]
         interval = f"{mean['pdms']:.3f} [{mean['pdms_ci_low']:.3f}, {mean['pdms_ci_high']:.3f}]"
         at_fault = _cell(mean["at_fault_rate"], 3) or "-"
         per_scenario = [_cell(cells[s]["pdms"], 3) if s in cells else "" for s in scenarios]

@@ -42,7 +42,7 @@ def _plan_features(times: np.ndarray, poses: np.ndarray, at: np.ndarray) -> dict
         "acceleration": acceleration,
         "jerk": savgol(acceleration, EC_DT, *JERK_FILTER, deriv=1),
         "yaw_rate": savgol(heading_at, EC_DT, *YAW_RATE_FILTER, deriv=1),
-        "yaw_accel": savgol(heading_at, EC_DT, *YAW_RATE_FILTER, deriv=2),
+        "yaw_accel": savgol(heading_at, EC_DT, *YAW_RATE_FILTER, deriv=2),  # NAVSIM v2 keeps order 2 here
     }
 
 

@@ -290,6 +290,12 @@ def score_trace(trace: Trace, reference_progress: float | None) -> EpisodeScore:
     score.pdms = combine(score.nc, score.dac, score.ttc, score.ep, score.comfort, score.tlc)
     score.ec = extended.extended_comfort(trace)
     score.lane_keeping = extended.lane_keeping(trace, in_junction)
-    terms = {"ttc": score.ttc, "ep": score.ep, "lane_keeping": score.lane_keeping, "comfort": score.comfort}
-    score.epdms = extended.epdms(score.nc, score.dac, score.tlc, dict(terms, ec=score.ec))
+    terms = {
+        "ttc": score.ttc,
+        "ep": score.ep,
+        "lane_keeping": score.lane_keeping,
+        "comfort": score.comfort,
+        "ec": score.ec,
+    }
+    score.epdms = extended.epdms(score.nc, score.dac, score.tlc, terms)
     return score
