@@ -22,6 +22,7 @@ import numpy as np
 
 from simbench.control import Control, Plan
 from simbench.errors import UserError
+from simbench.observe.bev import BevConfig
 from simbench.observe.structured import StructuredObservation
 from simbench.scenario import ScenarioSpec
 from simbench.world import Command, World
@@ -48,6 +49,7 @@ class Agent(ABC):
 
     name: ClassVar[str] = ""
     inputs: ClassVar[frozenset[str]] = frozenset({"status"})
+    bev_config: BevConfig = BevConfig()  # the raster the runner draws for an agent with the "bev" input
 
     def reset(self, scenario: ScenarioSpec, seed: int) -> None:
         """Called before each episode; stateful agents clear their memory here."""

@@ -17,6 +17,7 @@ learner itself drives into, mistakes included.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import os
@@ -31,6 +32,7 @@ from simbench import __version__
 from simbench.agent import make_agent
 from simbench.control import PLAN_DT, PLAN_STEPS, Control, Plan
 from simbench.geometry import to_local, wrap_angle
+from simbench.observe.bev import BevConfig
 from simbench.runner import worker_loop
 from simbench.scenario import ScenarioSpec, load_scenario
 from simbench.world import Command, World
@@ -106,13 +108,21 @@ def _future(worlds: list[World], step: int, stride: int, ids: np.ndarray) -> tup
 
 
 def collect_episode(
-    spec: ScenarioSpec, seed: int, expert: str, noisy: bool, driver: str | None = None
+    spec: ScenarioSpec,
+    seed: int,
+    expert: str,
+    noisy: bool,
+    driver: str | None = None,
+    bev_config: BevConfig = BevConfig(),
 ) -> dict[str, np.ndarray]:
     """Roll out one episode and return the frame arrays of one shard; the expert's plans are the labels,
-    the driver's (default: the expert's) are executed."""
+    the driver's (default: the expert's) are executed. The stored raster is drawn with bev_config, which
+    must be the driver's own if it reads the raster."""
     agent = make_agent(expert)
     driving = make_agent(driver) if driver and driver != expert else agent
-    loop = worker_loop(spec, frozenset(agent.inputs | driving.inputs | {"structured", "bev"}))
+    if "bev" in driving.inputs and driving.bev_config != bev_config:
+        raise ValueError(f"driver '{driver}' reads a {driving.bev_config} raster, the data asks for {bev_config}")
+    loop = worker_loop(spec, frozenset(agent.inputs | driving.inputs | {"structured", "bev"}), bev_config)
     agent.reset(spec, seed)
     if driving is not agent:
         driving.reset(spec, seed)
@@ -179,8 +189,13 @@ def collect(
     workers: int = 1,
     progress=None,
     driver: str | None = None,
+    bev_config: BevConfig = BevConfig(),
+    environment: dict[str, str] | None = None,
 ) -> dict[str, Any]:
-    """Collect shards for every (scenario, seed); returns the manifest (also written to out/manifest.json)."""
+    """Collect shards for every (scenario, seed); returns the manifest (also written to out/manifest.json).
+
+    environment: variables set in each job's process before the agents are built (a weights override such
+    as SIMBENCH_STUDENT_WEIGHTS: worker processes outlive a change to this process's environment)."""
     out.mkdir(parents=True, exist_ok=True)
     specs = [load_scenario(name) for name in scenarios]
     jobs = []
@@ -188,7 +203,7 @@ def collect(
         for seed in range(first_seed, first_seed + episodes):
             noisy = bool(np.random.default_rng(seed).random() < noise_fraction)
             path = out / spec.name / f"seed{seed}.npz"
-            jobs.append((name, seed, expert, noisy, str(path), driver))
+            jobs.append((name, seed, expert, noisy, str(path), driver, bev_config, environment or {}))
     todo = [job for job in jobs if not Path(job[4]).exists()]
     if workers > 1:
         from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -205,7 +220,9 @@ def collect(
             if progress:
                 progress()
     shards = [Path(job[4]) for job in jobs]
-    return _update_manifest(out, expert, driver or expert, specs, shards, first_seed, episodes, noise_fraction)
+    return _update_manifest(
+        out, expert, driver or expert, specs, shards, first_seed, episodes, noise_fraction, bev_config
+    )
 
 
 def _update_manifest(
@@ -217,6 +234,7 @@ def _update_manifest(
     first_seed: int,
     episodes: int,
     noise_fraction: float,
+    bev_config: BevConfig,
 ) -> dict[str, Any]:
     """Add this collection to out/manifest.json (a dataset may be collected one scenario at a time)."""
     path = out / "manifest.json"
@@ -229,6 +247,7 @@ def _update_manifest(
             seeds=[first_seed, first_seed + episodes - 1],
             noise_fraction=noise_fraction,
             driver=driver,
+            bev=dataclasses.asdict(bev_config),
             code_version=_code_version(),
         )
     manifest["expert"] = expert
@@ -238,8 +257,18 @@ def _update_manifest(
     return manifest
 
 
-def _collect_job(scenario: str, seed: int, expert: str, noisy: bool, path: str, driver: str | None) -> None:
-    shard = collect_episode(load_scenario(scenario), seed, expert, noisy, driver)
+def _collect_job(
+    scenario: str,
+    seed: int,
+    expert: str,
+    noisy: bool,
+    path: str,
+    driver: str | None,
+    bev_config: BevConfig,
+    environment: dict[str, str],
+) -> None:
+    os.environ.update(environment)
+    shard = collect_episode(load_scenario(scenario), seed, expert, noisy, driver, bev_config)
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = target.with_suffix(f".{os.getpid()}.tmp.npz")

@@ -81,18 +81,23 @@ class SimbenchEnv(gym.Env):
     metadata = {"render_modes": []}
 
     def __init__(
-        self, scenario: str = "merge", observation: str = "structured", action: str = "trajectory", score: bool = True
+        self,
+        scenario: str = "merge",
+        observation: str = "structured",
+        action: str = "trajectory",
+        score: bool = True,
+        bev: BevConfig = BevConfig(),
     ) -> None:
         """score: put the episode's score (the leaderboard's dict: PDMS and its terms) into the last step's
-        info["score"]; EP needs the reference planner's run on the seed, played once per seed and cached."""
+        info["score"]; EP needs the reference planner's run on the seed, played once per seed and cached.
+        bev: the raster's size and resolution (the shipped student's: ``StudentAgent().bev_config``)."""
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
         if action not in ACTIONS:
             raise ValueError(f"action must be one of {ACTIONS}, got {action!r}")
         self.scenario = load_scenario(scenario)
         self.observation_mode, self.action_mode, self.score = observation, action, score
-        self.loop = ClosedLoop(self.scenario, _INPUTS[observation])
-        bev = BevConfig()
+        self.loop = ClosedLoop(self.scenario, _INPUTS[observation], bev)
         bev_space = spaces.Box(0, 255, (len(CHANNELS), bev.size, bev.size), np.uint8)
         structured = structured_space()
         if observation == "structured":

@@ -30,7 +30,7 @@ from simbench.agent import Agent, AgentInput, make_agent
 from simbench.backends import ONE_PER_PROCESS, Backend, make_backend
 from simbench.control import Control, Plan, Tracker
 from simbench.errors import UserError
-from simbench.observe import BevRenderer, StructuredObserver, ego_status
+from simbench.observe import BevConfig, BevRenderer, StructuredObserver, ego_status
 from simbench.scenario import ScenarioSpec, load_scenario
 from simbench.scoring import classify_collisions, score_trace
 from simbench.trace import EGO_FIELDS, Trace
@@ -147,10 +147,10 @@ class ClosedLoop:
     so both run the same loop and record the same Trace.
     """
 
-    def __init__(self, spec: ScenarioSpec, inputs: frozenset[str]) -> None:
+    def __init__(self, spec: ScenarioSpec, inputs: frozenset[str], bev_config: BevConfig = BevConfig()) -> None:
         self.spec = spec
         self.inputs = inputs  # may change between episodes (the runner's worker reuses one loop for every agent)
-        self.structured, self.bev = StructuredObserver(), BevRenderer()
+        self.structured, self.bev = StructuredObserver(), BevRenderer(bev_config)
         self.backend: Backend | None = None  # built at the first reset, rebuilt after a simulator fault
         # Data collection injects noise into the executed control to record recoveries (None: clean).
         self.control_noise: Callable[[Control], Control] | None = None
@@ -269,14 +269,16 @@ class ClosedLoop:
 _WORKER_LOOP: ClosedLoop | None = None
 
 
-def worker_loop(spec: ScenarioSpec, inputs: frozenset[str]) -> ClosedLoop:
+def worker_loop(spec: ScenarioSpec, inputs: frozenset[str], bev_config: BevConfig = BevConfig()) -> ClosedLoop:
     """The runner's one loop per process, reused across its episodes: highway-env scenes are slow to build.
-    A different scenario closes the previous simulation first."""
+    A different scenario closes the previous simulation first; a different raster gets its own renderer."""
     global _WORKER_LOOP
     if _WORKER_LOOP is None or _WORKER_LOOP.spec.to_dict() != spec.to_dict():
         if _WORKER_LOOP is not None:
             _WORKER_LOOP.close()
-        _WORKER_LOOP = ClosedLoop(spec, inputs)
+        _WORKER_LOOP = ClosedLoop(spec, inputs, bev_config)
+    if _WORKER_LOOP.bev.config != bev_config:
+        _WORKER_LOOP.bev = BevRenderer(bev_config)
     _WORKER_LOOP.inputs, _WORKER_LOOP.control_noise = inputs, None
     return _WORKER_LOOP
 
@@ -286,7 +288,7 @@ class EpisodeRunner:
 
     def __init__(self, agent: Agent, spec: ScenarioSpec, clock: PlanClock | None = None) -> None:
         self.agent = agent
-        self.loop = worker_loop(spec, agent.inputs)
+        self.loop = worker_loop(spec, agent.inputs, getattr(agent, "bev_config", BevConfig()))
         self.clock = clock or PlanClock(None)
 
     def run(self, seed: int, meta: dict[str, Any]) -> Trace:

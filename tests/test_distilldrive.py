@@ -75,14 +75,18 @@ def test_output_shapes_and_padding_does_not_leak():
     torch.testing.assert_close(out["trajectories"], again["trajectories"])
 
 
-def test_empty_scene_is_finite():
-    model = make_teacher().eval()
+def test_a_scene_without_lanes_plans_within_the_anchors_reach():
+    """No lane within 60 m: the unpadded empty lane slot is a zero token, not -1e4 (which gave the shipped
+    teacher 25,000 m trajectories and 17,000 logits)."""
+    model, _ = load_model(Path(__file__).parents[1] / "agents" / "weights" / "teacher.safetensors")
     batch = synthetic_batch(2)
     batch["agent_mask"][:] = False
     batch["agents"][..., -1] = 0
     batch["lane_mask"][:] = False
-    out = model(batch)
-    assert torch.isfinite(out["trajectories"]).all() and torch.isfinite(out["logits"]).all()
+    with torch.no_grad():
+        out = model(batch)
+    assert out["trajectories"][..., :2].abs().max() < 200.0  # 4 s at 30 m/s is 120 m
+    assert out["logits"].abs().max() < 100.0
 
 
 def test_vocabulary_groups_by_command_and_is_deterministic():
@@ -136,13 +140,31 @@ def test_oversample_repeats_the_named_scenarios_shards():
         oversample(paths, ["intersection"], "c.yaml")
 
 
-def test_soft_labels_follow_the_paper():
-    modes = torch.tensor([[7, 9, 6, 8, 10, 11]])
-    labels = soft_labels(modes, 18)[0]
-    assert labels[7] == pytest.approx(0.9, abs=1e-4)
-    assert labels[9] == pytest.approx(0.05, abs=1e-4) and labels[6] == pytest.approx(0.05, abs=1e-4)
+def test_soft_labels_follow_the_paper_over_the_commands_modes():
+    modes = torch.tensor([[7, 9, 6, 8, 10, 11]])  # command 1 (STRAIGHT): modes 6-11, the nearest first
+    labels = soft_labels(modes, torch.tensor([1]))[0]
+    assert labels.shape == (6,)
+    assert labels[1] == pytest.approx(0.9, abs=1e-4)
+    assert labels[3] == pytest.approx(0.05, abs=1e-4) and labels[0] == pytest.approx(0.05, abs=1e-4)
     assert labels.sum() == pytest.approx(1.0)
-    assert labels[0] < 1e-5
+    assert labels[2] < 1e-5
+
+
+def test_mode_loss_ignores_the_modes_of_other_commands():
+    """Normalised over the command's six modes, the classification term does not change when the logits of
+    the other twelve do: it cannot be lowered by learning the command (the shipped teacher's 0.9997)."""
+    torch.manual_seed(0)
+    model = make_teacher()
+    batch = synthetic_batch()
+    out = model(batch)
+    cfg = LossConfig()
+    _, _, terms = imitation_loss(out, batch, model.planner.anchors, cfg)
+    other = torch.ones_like(out["logits"], dtype=torch.bool)
+    for row, command in enumerate(batch["command"]):
+        other[row, command * 6 : command * 6 + 6] = False
+    shifted = dict(out, logits=out["logits"] + 50.0 * other)
+    _, _, shifted_terms = imitation_loss(shifted, batch, model.planner.anchors, cfg)
+    assert shifted_terms["il_cls"] == pytest.approx(terms["il_cls"], rel=1e-5)
 
 
 def test_target_modes_stay_inside_the_command():
@@ -294,7 +316,7 @@ def test_weights_load_without_pickle_and_bad_files_are_user_errors(tmp_path):
         load_weights(corrupt)
     foreign = tmp_path / "ppo.safetensors"  # e.g. the PPO agent's weights handed to the teacher
     save_weights(model, foreign, {"algorithm": "ppo"})
-    with pytest.raises(UserError, match="not a teacher or ego-mlp weights file"):
+    with pytest.raises(UserError, match="not a teacher, student or ego-mlp weights file"):
         load_model(foreign)
 
 
@@ -322,7 +344,7 @@ def test_collect_train_run_pipeline(tmp_path, monkeypatch):
     manifest = collect(["tests/data/merge-short.yaml"], 2, 0, tmp_path / "data", noise_fraction=0.5)
     assert manifest["frames"] > 10 and len(manifest["shards"]) == 2
     shard = np.load(tmp_path / "data" / manifest["shards"][0])
-    assert shard["bev"].shape[1:] == (9, 128, 128) and shard["expert_plan"].shape[1:] == (8, 3)
+    assert shard["bev"].shape[1:] == (11, 128, 128) and shard["expert_plan"].shape[1:] == (8, 3)
     again = collect(["tests/data/merge-short.yaml"], 2, 0, tmp_path / "data")  # resumes: nothing to redo
     assert again["frames"] == manifest["frames"]
 

@@ -9,6 +9,7 @@ from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from simbench.envs import OBSERVATIONS, SimbenchEnv, register_envs
+from simbench.observe.bev import BevConfig
 
 
 def test_one_env_per_scenario():
@@ -45,8 +46,13 @@ def test_reset_seed_is_deterministic_and_control_actions_move_the_ego():
 def test_bev_status_carries_what_the_student_sees():
     env = SimbenchEnv("merge", observation="bev+status", action="control")
     obs, _ = env.reset(seed=1)
-    assert obs["bev"].shape == (9, 128, 128) and obs["bev"].dtype == np.uint8
+    assert obs["bev"].shape == (11, 128, 128) and obs["bev"].dtype == np.uint8
     assert obs["status"].shape == (10,) and obs["status"][6] > 0 and obs["command"] in (0, 1, 2)
+    env.close()
+    student_raster = BevConfig(96, 0.75, 0.27)
+    env = SimbenchEnv("merge", observation="bev+status", action="control", bev=student_raster)
+    obs, _ = env.reset(seed=1)
+    assert obs["bev"].shape == (11, 96, 96) and env.observation_space["bev"].shape == (11, 96, 96)
     env.close()
 
 

@@ -10,7 +10,7 @@ import pytest
 from simbench.backends import make_backend
 from simbench.control import Control
 from simbench.geometry import to_local
-from simbench.observe.bev import CHANNELS, BevRenderer
+from simbench.observe.bev import CHANNELS, GREY_CHANNELS, SPEED_LIMIT_SCALE, BevConfig, BevRenderer, heading_code
 from simbench.observe.structured import STATUS_SPEED, StructuredObserver
 from simbench.scenario import load_scenario
 from simbench.world import Signal, World
@@ -164,9 +164,48 @@ def test_structured_deterministic(structured) -> None:
 
 
 def test_bev_shape_and_dtype(bev) -> None:
-    assert bev.shape == (len(CHANNELS), 128, 128) == (9, 128, 128)
+    assert bev.shape == (len(CHANNELS), 128, 128) == (11, 128, 128)
     assert bev.dtype == np.uint8
-    assert set(np.unique(bev)) <= {0, 255}
+    binary = [i for i, name in enumerate(CHANNELS) if name not in GREY_CHANNELS]
+    assert set(np.unique(bev[binary])) <= {0, 255}
+
+
+def test_bev_speed_limit_and_lane_direction_of_the_ego_lane(history, bev) -> None:
+    """The two grey channels carry what the teacher reads from its lanes and a 0/255 raster cannot show: the
+    lane's speed limit, and its travel direction relative to the ego (128: the ego's own direction)."""
+    world = history[-1]
+    limits = set(np.round(world.lanes.speed_limits / SPEED_LIMIT_SCALE * 255).astype(int))
+    under_ego = bev[CHANNELS.index("speed_limit"), 62:67, 63:66]
+    assert set(np.unique(under_ego)) <= limits and under_ego.all()
+    direction = bev[CHANNELS.index("lane_direction")]
+    assert abs(int(direction[64, 64]) - int(heading_code(0.0))) <= 2  # the ego drives along its lane
+    assert (direction[bev[CHANNELS.index("drivable")] == 0] == 0).all()  # off the road: no lane
+
+
+def test_heading_code_round_trip_and_landmarks() -> None:
+    assert heading_code(0.0) == 128
+    assert heading_code(np.pi / 2) in (191, 192) and heading_code(-np.pi / 2) in (64, 65)  # left grows
+    assert heading_code(np.pi) in (1, 255) and heading_code(-np.pi) in (1, 255)
+    angles = np.linspace(-3.1, 3.1, 50)
+    decoded = (heading_code(angles).astype(float) - 1) / 254 * 2 * np.pi - np.pi
+    assert np.abs(decoded - angles).max() < 2 * np.pi / 254
+
+
+def test_student_raster_sees_55_m_ahead_and_a_car_two_pixels_wide(history) -> None:
+    config = BevConfig(96, 0.75, 0.27)
+    assert config.metres_ahead >= 55.0 and config.metres_behind >= 15.0
+    assert 2.0 / config.resolution >= 2.0
+    renderer = BevRenderer(config)
+    bev = renderer(history, 10.0)
+    assert bev.shape == (len(CHANNELS), 96, 96)
+    u, v = np.round(renderer.to_pixels(np.zeros(2))).astype(int)
+    assert bev[CHANNELS.index("ego_history"), v, u] == 255 and v == 74
+    local = local_agents(history[-1])
+    far = (local[:, 0] > 33.0) & (local[:, 0] < 54.0) & (np.abs(local[:, 1]) < 30.0)
+    assert far.any(), "seed 0 should have a car 33-54 m ahead: beyond the default raster, inside this one"
+    for point in local[far]:
+        pu, pv = np.round(renderer.to_pixels(point)).astype(int)
+        assert bev[CHANNELS.index("agents_t0"), pv, pu] == 255
 
 
 def test_bev_drivable_around_ego(bev) -> None:

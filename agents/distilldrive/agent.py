@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from importlib import resources
 from pathlib import Path
@@ -17,6 +18,7 @@ from simbench.errors import UserError
 if TYPE_CHECKING:
     import torch
 
+TRAINING_ONLY = ("qnets.", "adapter.")  # prefixes of tensors a weights file keeps for further training
 WEIGHTS = Path(str(resources.files("agents") / "weights"))  # shipped as package data
 
 
@@ -26,8 +28,10 @@ def load_weights(path: Path) -> tuple[dict, dict]:
 
 
 def load_model(path: Path):
-    """The Teacher or EgoMLP (by the file's metadata ``kind``) in eval mode, and the trainer metadata."""
+    """The Teacher, Student or EgoMLP (by the file's metadata ``kind``) in eval mode, and the trainer metadata.
+    Training-only tensors in the file (the Q networks, a checkpoint's adapter) are left out."""
     from agents.distilldrive.model import EgoMLP, Teacher, TeacherConfig
+    from agents.distilldrive.student import Student, StudentConfig
 
     state, metadata = load_weights(path)
     kind = metadata.get("kind")
@@ -35,9 +39,11 @@ def load_model(path: Path):
         model = EgoMLP(int(metadata.get("hidden", 128)))
     elif kind == "teacher":
         model = Teacher(TeacherConfig(**metadata["model"]), state["planner.anchors"])
+    elif kind == "student":
+        model = Student(StudentConfig(**metadata["model"]), state["planner.anchors"], metadata["bev"]["size"])
     else:
-        raise UserError(f"{path}: not a teacher or ego-mlp weights file (its metadata 'kind' is {kind!r})")
-    model.load_state_dict(state)
+        raise UserError(f"{path}: not a teacher, student or ego-mlp weights file (its metadata 'kind' is {kind!r})")
+    model.load_state_dict({k: v for k, v in state.items() if not k.startswith(TRAINING_ONLY)})
     return model.eval(), metadata
 
 
@@ -97,6 +103,36 @@ class TeacherRescoreAgent(TeacherAgent):
     rescore = True
 
 
+class TeacherRasterViewAgent(TeacherAgent):
+    """Diagnostic of information parity: the shipped teacher with its input cut to what the shipped student's
+    raster shows (agent steps and lane points inside the raster's rectangle). If it drives as well as the
+    teacher, the teacher knows little the student cannot see."""
+
+    name = "teacher-raster-view"
+
+    def __init__(self) -> None:
+        super().__init__()
+        from simbench.checkpoints import load_metadata
+        from simbench.observe.bev import BevConfig
+
+        self.raster = BevConfig(**load_metadata(WEIGHTS / StudentAgent.weights_file)["bev"])
+
+    def inside(self, xy: np.ndarray) -> np.ndarray:
+        half_width = self.raster.size * self.raster.resolution / 2
+        x, y = xy[..., 0], xy[..., 1]
+        return (x < self.raster.metres_ahead) & (x > -self.raster.metres_behind) & (np.abs(y) < half_width)
+
+    def act(self, observation: AgentInput) -> Plan:
+        s = observation.structured
+        agents = s.agents.copy()
+        agents[..., 8] *= self.inside(agents[..., :2])  # each past step is seen only where the raster shows it
+        lane_mask = s.lane_mask & self.inside(s.lanes[..., :2])
+        cut = dataclasses.replace(
+            s, agents=agents, agent_mask=s.agent_mask & (agents[:, -1, 8] > 0), lane_mask=lane_mask
+        )
+        return super().act(dataclasses.replace(observation, structured=cut))
+
+
 class TeacherBCAgent(TeacherAgent):
     """The teacher before DAgger: behaviour cloning on the expert's own episodes (configs/teacher-bc.yaml);
     it drives the DAgger collection whose data the shipped teacher adds."""
@@ -124,6 +160,58 @@ class TeacherNoRecoveryAgent(TeacherAgent):
 
     name = "teacher-no-recovery"
     weights_file = "teacher-no-recovery.safetensors"
+
+
+class StudentAgent(Agent):
+    """The DistillDrive student: the BEV raster its weights were trained on, the command and its status in,
+    the best mode of the command out. It sees nothing the simulator knows privately."""
+
+    name = "student"
+    inputs = frozenset({"bev", "status"})
+    weights_file = "student.safetensors"
+
+    def __init__(self) -> None:
+        import torch
+
+        from simbench.observe.bev import BevConfig
+
+        torch.set_num_threads(1)
+        override = (
+            os.environ.get("SIMBENCH_STUDENT_WEIGHTS") if self.weights_file == StudentAgent.weights_file else None
+        )
+        path = Path(override or WEIGHTS / self.weights_file)
+        if not path.exists():
+            raise UserError(
+                f"no student weights at {path}: train them with `simbench train student -c configs/student.yaml`"
+            )
+        self.model, metadata = load_model(path)
+        if metadata.get("kind") != "student":
+            raise UserError(f"{path}: not a student weights file (its metadata 'kind' is {metadata.get('kind')!r})")
+        self.bev_config = BevConfig(**metadata["bev"])  # the runner renders the raster the weights were trained on
+
+    def act(self, observation: AgentInput) -> Plan:
+        import torch
+
+        from agents.distilldrive.train import select_modes
+
+        batch = {
+            "bev": torch.from_numpy(np.ascontiguousarray(observation.bev))[None],
+            "status": torch.from_numpy(np.asarray(observation.status, np.float32))[None],
+        }
+        with torch.no_grad():
+            out = self.model(batch)
+        modes = out["trajectories"][0].numpy().astype(float)
+        scores = out["logits"][0].softmax(-1).numpy().astype(float)
+        chosen = int(select_modes(out["logits"], torch.tensor([int(observation.command)]))[0])
+        return Plan(modes[chosen], modes=modes, mode_scores=scores)
+
+
+class StudentILAgent(StudentAgent):
+    """The same network trained by imitation alone: perception losses, no distillation, no generative module,
+    no RL (the paper's "none" row; configs/student-il.yaml)."""
+
+    name = "student-il"
+    weights_file = "student-il.safetensors"
 
 
 class EgoMLPAgent(Agent):

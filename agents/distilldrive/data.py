@@ -27,11 +27,15 @@ TEACHER_KEYS = (
 )
 
 
+def _manifest(root: Path) -> dict:
+    return json.loads((root / "manifest.json").read_text())
+
+
 def shard_paths(root: Path, scenarios: list[str] | None = None) -> list[Path]:
     manifest = root / "manifest.json"
     if not manifest.exists():
         raise UserError(f"no dataset at {root}: manifest.json missing (create one with `simbench collect`)")
-    shards = [root / s for s in json.loads(manifest.read_text())["shards"]]
+    shards = [root / s for s in _manifest(root)["shards"]]
     return [p for p in shards if scenarios is None or p.parent.name in scenarios]
 
 
@@ -101,3 +105,87 @@ def oversample(paths: list[Path], repeats: dict[str, int], source: str) -> list[
         if isinstance(times, bool) or not isinstance(times, int) or times < 1:
             raise UserError(f"{source}: field 'oversample': '{scenario}' must repeat a whole number >= 1 of times")
     return [p for p in paths for _ in range(repeats.get(p.parent.name, 1))]
+
+
+STUDENT_KEYS = (
+    "status",
+    "command",
+    "expert_plan",
+    "decision",
+    "agent_mask",
+    "agent_future",
+    "agent_future_valid",
+)
+TEACHER_INPUTS = ("agents", "agent_mask", "lanes", "lane_mask", "lane_types", "ego_history")
+
+
+class StudentFrames:
+    """The student's frames of many shards, compact in memory: the raster's binary channels bit-packed (eight
+    pixels a byte), its two grey channels as bytes, the agents' current step only, and the frozen teacher's
+    outputs on the same frames (computed once per shard from its stored structured inputs, half precision)
+    in place of the structured inputs themselves. A 96 x 96 frame takes ~38 KB instead of ~125 KB."""
+
+    def __init__(self, teacher: torch.nn.Module | None) -> None:
+        self.teacher = teacher
+        self.shards: dict[Path, dict[str, np.ndarray]] = {}
+        self.bev_shape: tuple[int, ...] | None = None
+
+    def add(self, paths: list[Path]) -> None:
+        """Load the shards not loaded yet."""
+        from simbench.observe.bev import CHANNELS, GREY_CHANNELS
+
+        grey = [CHANNELS.index(name) for name in GREY_CHANNELS]
+        binary = [i for i in range(len(CHANNELS)) if i not in grey]
+        for path in paths:
+            if path in self.shards:
+                continue
+            with np.load(path) as shard:
+                frames = {key: shard[key] for key in STUDENT_KEYS}
+                bev = shard["bev"]
+                if self.bev_shape is None:
+                    self.bev_shape = bev.shape[1:]
+                if bev.shape[1:] != self.bev_shape or bev.shape[1] != len(CHANNELS):
+                    raise UserError(f"{path}: raster of shape {bev.shape[1:]}, the other shards' is {self.bev_shape}")
+                frames["bev_bits"] = np.packbits(bev[:, binary] > 0, axis=1)
+                frames["bev_grey"] = bev[:, grey]
+                frames["agents_now"] = shard["agents"][:, :, -1:]
+                if self.teacher is not None:
+                    frames |= self._teacher_outputs({key: shard[key] for key in TEACHER_INPUTS})
+            low, high = _manifest(path.parent.parent)["scenarios"][path.parent.name]["speed_range"]
+            frames["speed_range"] = np.tile(np.array([low, high], np.float32), (len(frames["command"]), 1))
+            self.shards[path] = frames
+
+    @torch.no_grad()
+    def _teacher_outputs(self, inputs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        batch = {key: torch.from_numpy(value) for key, value in inputs.items()}
+        out = self.teacher(batch)
+        return {
+            "teacher_agent_tokens": out["agent_tokens"].half().numpy(),
+            "teacher_decoder_features": out["decoder_features"].half().numpy(),
+            "teacher_logits": out["logits"].numpy(),
+        }
+
+    def select(self, paths: list[Path]) -> dict[str, np.ndarray]:
+        """The named shards' frames concatenated (for one epoch's batches)."""
+        parts = [self.shards[p] for p in paths]
+        return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
+
+    def batches(self, frames: dict[str, np.ndarray], batch_size: int, generator: torch.Generator | None):
+        """Batches of tensors, shuffled with generator (None: in order), the raster unpacked to uint8."""
+        from simbench.observe.bev import CHANNELS, GREY_CHANNELS
+
+        n = len(frames["command"])
+        order = torch.randperm(n, generator=generator).numpy() if generator is not None else np.arange(n)
+        grey = [CHANNELS.index(name) for name in GREY_CHANNELS]
+        binary = [i for i in range(len(CHANNELS)) if i not in grey]
+        channels, height, width = self.bev_shape
+        for start in range(0, n, batch_size):
+            rows = np.sort(order[start : start + batch_size])
+            bev = np.empty((len(rows), channels, height, width), np.uint8)
+            bits = np.unpackbits(frames["bev_bits"][rows], axis=1, count=len(binary))
+            bev[:, binary] = bits * np.uint8(255)
+            bev[:, grey] = frames["bev_grey"][rows]
+            batch = {key: torch.from_numpy(value[rows]) for key, value in frames.items() if not key.startswith("bev")}
+            batch["agents"] = batch.pop("agents_now")
+            batch["bev"] = torch.from_numpy(bev)
+            yield batch

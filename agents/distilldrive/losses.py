@@ -72,11 +72,20 @@ def target_modes(anchors: torch.Tensor, plan: torch.Tensor, command: torch.Tenso
     return own.gather(1, order)
 
 
-def soft_labels(modes: torch.Tensor, n_modes: int) -> torch.Tensor:
-    """0.9 on the nearest mode of the command, 0.05 on the next two, ~0 elsewhere (DistillDrive)."""
-    labels = torch.full((len(modes), n_modes), 1e-6)
-    labels.scatter_(1, modes[:, :1], 0.9)
-    labels.scatter_(1, modes[:, 1:3], 0.05)
+def command_logits(logits: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
+    """[B, 6] the logits of each frame's command modes. The mode losses are normalised over these six: over
+    all 18 the mass outside the command is learnt from the command alone (the shipped teacher put 0.9997
+    on the command's modes), and a distillation target over 18 would mostly teach the command."""
+    own = command[:, None] * MODES_PER_COMMAND + torch.arange(MODES_PER_COMMAND)[None]
+    return logits.gather(1, own)
+
+
+def soft_labels(modes: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
+    """[B, 6] over the command's modes: 0.9 on the nearest, 0.05 on the next two, ~0 elsewhere (DistillDrive)."""
+    local = modes - command[:, None] * MODES_PER_COMMAND
+    labels = torch.full((len(modes), MODES_PER_COMMAND), 1e-6)
+    labels.scatter_(1, local[:, :1], 0.9)
+    labels.scatter_(1, local[:, 1:3], 0.05)
     return labels / labels.sum(1, keepdim=True)
 
 
@@ -89,7 +98,8 @@ def focal_loss(logits: torch.Tensor, target: torch.Tensor, gamma: float = 2.0) -
 def imitation_loss(
     out: dict, batch: dict, anchors: torch.Tensor, cfg: LossConfig
 ) -> tuple[torch.Tensor, torch.Tensor, dict[str, float]]:
-    """IL = 2 L1(best mode's trajectory) + 3 L1(status) + 0.5 KL(soft labels || softmax); also the best modes.
+    """IL = 2 L1(best mode's trajectory) + 3 L1(status) + 0.5 KL(soft labels || softmax over the command's six
+    modes); also the best modes.
 
     The trajectory and mode terms are means over frames weighted by `frame_weights` (weights of 1: the
     paper's plain mean)."""
@@ -100,14 +110,23 @@ def imitation_loss(
     chosen = out["trajectories"][torch.arange(len(best)), best]
     trajectory = ((chosen - plan).abs().mean((1, 2)) * weight).sum()
     status = F.l1_loss(out["status"], batch["status"] / STATUS_SCALE)
+    logits = command_logits(out["logits"], batch["command"])
     if cfg.classification == "kl":
-        labels = soft_labels(modes, out["logits"].shape[1])
-        per_frame = F.kl_div(F.log_softmax(out["logits"], -1), labels, reduction="none").sum(-1)
+        labels = soft_labels(modes, batch["command"])
+        per_frame = F.kl_div(F.log_softmax(logits, -1), labels, reduction="none").sum(-1)
     else:
-        per_frame = focal_loss(out["logits"], best)
+        per_frame = focal_loss(logits, best - batch["command"] * MODES_PER_COMMAND)
     classification = (per_frame * weight).sum()
     total = cfg.trajectory_weight * trajectory + cfg.status_weight * status + cfg.classification_weight * classification
     return total, best, {"il_traj": trajectory.item(), "il_status": status.item(), "il_cls": classification.item()}
+
+
+def speed_ranges(batch: dict, cfg: LossConfig) -> torch.Tensor:
+    """[B, 2] each frame's speed range: its scenario's (``speed_range`` in the batch, set by the dataset) or
+    the recipe's one range for data without it."""
+    if "speed_range" in batch:
+        return batch["speed_range"]
+    return torch.tensor(cfg.speed_range, dtype=torch.float32).expand(len(batch["command"]), 2)
 
 
 class StatusQNetworks(nn.Module):
@@ -128,7 +147,7 @@ class StatusQNetworks(nn.Module):
             plan = batch["expert_plan"][..., :2]
             speed = status[:, STATUS_SPEED]
             first_step = chosen[:, 0].norm(dim=-1)
-            low, high = cfg.speed_range
+            low, high = speed_ranges(batch, cfg).unbind(-1)
             terms = [
                 torch.exp(-(out["status"] - batch["status"] / STATUS_SCALE).abs().mean(-1)),
                 torch.exp(-(speed * 0.5 - first_step).abs()),

@@ -96,6 +96,7 @@ class LaneEncoder(nn.Module):
         pooled = x.masked_fill(~mask[..., None], -1e4).max(dim=2).values
         x = self.out(torch.cat([x, pooled[:, :, None].expand_as(x)], -1))
         x = x.masked_fill(~mask[..., None], -1e4).max(dim=2).values
+        x = x.masked_fill(~mask.any(-1, keepdim=True), 0.0)  # an empty slot is zero, not -1e4 (it may be unpadded)
         return x + self.type_embedding(types.clamp(0, self.type_embedding.num_embeddings - 1))
 
 
@@ -143,7 +144,9 @@ class PlanningHead(nn.Module):
         q = q + self.endpoint_embed(sine_embedding(xy[:, -1], self.cfg.sine_frequencies))
         return q[None].expand(batch, -1, -1)
 
-    def forward(self, ego_history, agents, agent_pad, lanes, lane_pad) -> dict[str, torch.Tensor]:
+    def forward(self, ego_history, agents, agent_pad, lanes, lane_pad, refine=None) -> dict[str, torch.Tensor]:
+        """refine: an optional callable on the decoded mode queries [B, 18, D] before the heads (the student's
+        generative module); the decoder features for distillation are taken before it."""
         q = self.queries(agents.shape[0])
         memory = self.memory_embed(ego_history)
         memory_pad = ego_history[..., -1] < 0.5
@@ -152,6 +155,8 @@ class PlanningHead(nn.Module):
         for layer in self.layers:
             q = layer(q, memory, memory_pad, agents, agent_pad, lanes, lane_pad)
             features.append(q)
+        if refine is not None:
+            q = refine(q)
         offsets = self.reg(q).reshape(q.shape[0], -1, self.cfg.steps, 3)
         return {
             "logits": self.cls(q)[..., 0],
@@ -162,7 +167,7 @@ class PlanningHead(nn.Module):
 
 
 def _keep_one_key(padding: torch.Tensor) -> torch.Tensor:
-    """Attention needs one unpadded key per row: unpad slot 0 (all zeros) where a scene has none."""
+    """Attention needs one unpadded key per row: unpad slot 0 (a zero token) where a scene has none."""
     padding = padding.clone()
     padding[:, 0] &= ~padding.all(dim=1)
     return padding

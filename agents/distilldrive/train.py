@@ -96,9 +96,14 @@ def _progress() -> Progress:
 
 def save_weights(module: torch.nn.Module, path: Path, metadata: dict[str, Any]) -> None:
     """safetensors: tensors and a JSON metadata string; loading it executes no code."""
+    save_state(module.state_dict(), path, metadata)
+
+
+def save_state(state: dict[str, torch.Tensor], path: Path, metadata: dict[str, Any]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    state = {k: v.contiguous() for k, v in module.state_dict().items()}
-    save_file(state, str(path), metadata={"simbench": json.dumps(metadata)})
+    tmp = path.with_suffix(".tmp")
+    save_file({k: v.contiguous() for k, v in state.items()}, str(tmp), metadata={"simbench": json.dumps(metadata)})
+    tmp.replace(path)  # a run killed while writing leaves the previous file, never half of one
 
 
 def train_teacher(config_path: Path, out: Path | None = None) -> None:

@@ -1,8 +1,11 @@
 """Bird's-eye-view raster for the student: uint8 [C, H, W], ego-centred, heading-aligned.
 
 The ego looks up the image (+x of the ego frame is up, +y is left).  Static layers
-(drivable area, centrelines, route) are drawn once per episode into a north-up map
-image and cut out with one affine warp per frame; moving things are drawn per frame.
+(drivable area, centrelines, route, speed limit, lane direction) are drawn once per
+episode into a north-up map image and cut out with one affine warp per frame; moving
+things are drawn per frame.  Every channel is 0 / 255 except two grey-value ones:
+``speed_limit`` (the lane's limit, 255 = SPEED_LIMIT_SCALE m/s) and ``lane_direction``
+(the lane's travel direction relative to the ego's heading, see `heading_code`).
 """
 
 from __future__ import annotations
@@ -26,8 +29,23 @@ CHANNELS = (
     "agents_t-3",
     "ego_history",
     "stop_signals",
+    "speed_limit",
+    "lane_direction",
 )
-STATIC = 3  # the first three channels come from the map image
+MAP_LAYERS = ("drivable", "centerlines", "route", "speed_limit", "lane_direction")  # drawn in the map image
+GREY_CHANNELS = ("speed_limit", "lane_direction")  # the channels whose values are not just 0 / 255
+SPEED_LIMIT_SCALE = 40.0  # m/s drawn as 255
+
+
+def heading_code(relative_heading: np.ndarray) -> np.ndarray:
+    """Lane direction relative to the ego -> 1..255 (0 is no lane): 128 is the ego's own direction, 1 and
+    255 are opposite, 64 points to the ego's right and 192 to its left (counter-clockwise grows)."""
+    wrapped = np.mod(np.asarray(relative_heading) + np.pi, 2 * np.pi)
+    return (1 + np.round(wrapped / (2 * np.pi) * 254)).astype(np.uint8)
+
+
+def _decode_heading(code: np.ndarray) -> np.ndarray:
+    return (code.astype(np.float64) - 1) / 254 * 2 * np.pi - np.pi
 
 
 @dataclass(frozen=True)
@@ -36,6 +54,14 @@ class BevConfig:
     resolution: float = 0.5  # metres per pixel
     ego_offset: float = 0.0  # fraction of the image height the ego sits below the centre
     history_stride_s: float = 0.5  # spacing of the past agent / ego frames
+
+    @property
+    def metres_ahead(self) -> float:
+        return (self.size / 2.0 + self.ego_offset * self.size) * self.resolution
+
+    @property
+    def metres_behind(self) -> float:
+        return self.size * self.resolution - self.metres_ahead
 
 
 class _MapImage:
@@ -49,20 +75,27 @@ class _MapImage:
         self.x0, self.y0 = all_points.min(axis=0) - margin
         x1, self.y1 = all_points.max(axis=0) + margin
         width, height = int(np.ceil((x1 - self.x0) / res)), int(np.ceil((self.y1 - self.y0) / res))
-        self.image = np.zeros((height, width, STATIC), dtype=np.uint8)
-        drivable, center, route = (np.ascontiguousarray(self.image[..., i]) for i in range(STATIC))
-        quads = []
-        for start, direction, length, lane in zip(lanes.seg_start, lanes.seg_dir, lanes.seg_len, lanes.seg_lane):
+        layers = {name: np.zeros((height, width), dtype=np.uint8) for name in MAP_LAYERS}
+        # Per lane: its rectangles and vertex discs, filled with 255 (drivable), its speed limit and, per
+        # segment, its heading (north-up, decoded and turned into the ego's frame at every frame).
+        limits = np.clip(np.round(lanes.speed_limits / SPEED_LIMIT_SCALE * 255), 1, 255).astype(int)
+        headings = heading_code(np.arctan2(lanes.seg_dir[:, 1], lanes.seg_dir[:, 0]))
+        for segment, (start, direction, length, lane) in enumerate(
+            zip(lanes.seg_start, lanes.seg_dir, lanes.seg_len, lanes.seg_lane)
+        ):
             normal = np.array([-direction[1], direction[0]]) * 0.5 * lanes.widths[lane]
             end = start + direction * length
-            quads.append([start + normal, end + normal, end - normal, start - normal])
-        cv2.fillPoly(drivable, list(self._pixels(np.array(quads))), 255)
+            quad = [self._pixels(np.array([start + normal, end + normal, end - normal, start - normal]))]
+            cv2.fillPoly(layers["drivable"], quad, 255)
+            cv2.fillPoly(layers["speed_limit"], quad, int(limits[lane]))
+            cv2.fillPoly(layers["lane_direction"], quad, int(headings[segment]))
         for vertex, lane in zip(lanes.vertices, lanes.vertex_lane):
             centre = tuple(int(v) for v in self._pixels(vertex[None])[0])
-            cv2.circle(drivable, centre, int(round(0.5 * lanes.widths[lane] / res)), 255, -1)
-        cv2.polylines(center, [self._pixels(line) for line in lanes.centerlines], False, 255, 1)
-        cv2.polylines(route, [self._pixels(world.route.centerline)], False, 255, max(1, int(round(2.0 / res))))
-        self.image = np.stack([drivable, center, route], axis=-1)
+            cv2.circle(layers["drivable"], centre, int(round(0.5 * lanes.widths[lane] / res)), 255, -1)
+        cv2.polylines(layers["centerlines"], [self._pixels(line) for line in lanes.centerlines], False, 255, 1)
+        route_width = max(1, int(round(2.0 / res)))
+        cv2.polylines(layers["route"], [self._pixels(world.route.centerline)], False, 255, route_width)
+        self.image = np.stack([layers[name] for name in MAP_LAYERS], axis=-1)
 
     def _pixels(self, points: np.ndarray) -> np.ndarray:
         u = (points[..., 0] - self.x0) / self.resolution
@@ -125,7 +158,13 @@ class BevRenderer:
         v0 = self.centre[1] - (c * dx + s * dy) / res
         affine = np.array([[s, c, u0], [-c, s, v0]])
         crop = cv2.warpAffine(m.image, affine, (cfg.size, cfg.size), flags=cv2.INTER_NEAREST)
-        raster[:STATIC] = crop.transpose(2, 0, 1)
+        for layer, name in enumerate(MAP_LAYERS):
+            raster[CHANNELS.index(name)] = crop[..., layer]
+        # The map stores north-up headings; turn them into the ego's frame with one 256-entry lookup table.
+        lut = np.zeros(256, np.uint8)
+        lut[1:] = heading_code(_decode_heading(np.arange(1, 256)) - ego.heading)
+        direction = CHANNELS.index("lane_direction")
+        raster[direction] = lut[raster[direction]]
 
     def _fill(self, channel: np.ndarray, corners: np.ndarray, ego) -> None:
         local = to_local(corners.reshape(-1, 2), ego.xy, ego.heading)

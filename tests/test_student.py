@@ -1,0 +1,236 @@
+"""DistillDrive student: each loss term on a case with a known answer, the network's shapes and determinism,
+and one tiny online-distillation schedule end to end (collect -> distil -> resume -> drive)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import torch
+import yaml
+
+from agents.distilldrive.agent import load_model, load_weights
+from agents.distilldrive.distill import (
+    DecoderAdapter,
+    Matches,
+    classification_distillation,
+    decoder_distillation,
+    instance_distillation,
+    match,
+    relative_mse,
+)
+from agents.distilldrive.losses import LossConfig, speed_ranges
+from agents.distilldrive.model import TeacherConfig
+from agents.distilldrive.student import GenerativeModule, Student, StudentConfig, gaussian_kl
+from simbench.observe.bev import CHANNELS
+
+torch.set_num_threads(1)
+ROOT = Path(__file__).parents[1]
+
+
+def test_gaussian_kl_is_the_closed_form():
+    g = torch.Generator().manual_seed(0)
+    mu_q, mu_p, logvar_q, logvar_p = (torch.randn(5, 7, generator=g) for _ in range(4))
+    q = torch.distributions.Normal(mu_q, (0.5 * logvar_q).exp())
+    p = torch.distributions.Normal(mu_p, (0.5 * logvar_p).exp())
+    expected = torch.distributions.kl_divergence(q, p).sum(-1)
+    torch.testing.assert_close(gaussian_kl(mu_q, logvar_q, mu_p, logvar_p), expected)
+    assert gaussian_kl(mu_q, logvar_q, mu_q, logvar_q).abs().max() < 1e-6
+
+
+def test_classification_distillation_is_kl_teacher_to_student_over_the_command():
+    g = torch.Generator().manual_seed(1)
+    teacher, student = torch.randn(4, 18, generator=g), torch.randn(4, 18, generator=g)
+    command = torch.tensor([0, 1, 2, 1])
+    assert classification_distillation(teacher, teacher, command).abs() < 1e-6
+    own = command[:, None] * 6 + torch.arange(6)
+    t = teacher.gather(1, own).softmax(-1)
+    s = student.gather(1, own).softmax(-1)
+    forward = (t * (t.log() - s.log())).sum(-1).mean()
+    torch.testing.assert_close(classification_distillation(student, teacher, command), forward)
+    assert not torch.isclose(classification_distillation(teacher, student, command), forward)
+    # the other commands' logits do not enter
+    other = student.clone()
+    other[0, 6:] += 100.0
+    torch.testing.assert_close(
+        classification_distillation(other[:1], teacher[:1], command[:1]),
+        classification_distillation(student[:1], teacher[:1], command[:1]),
+    )
+
+
+def test_feature_distillation_is_scale_free_and_zero_at_equality():
+    g = torch.Generator().manual_seed(2)
+    teacher = 3.0 * torch.randn(2, 5, 8, generator=g)
+    assert relative_mse(teacher, teacher) == 0
+    assert relative_mse(torch.zeros_like(teacher), teacher) == pytest.approx(1.0)
+    assert relative_mse(torch.zeros_like(teacher), 10 * teacher) == pytest.approx(1.0)
+    matches = Matches(torch.tensor([0, 1]), torch.tensor([2, 0]), torch.tensor([4, 1]))
+    student = torch.zeros(2, 3, 8)
+    student[0, 2], student[1, 0] = teacher[0, 4], teacher[1, 1]
+    assert instance_distillation(student, teacher, matches) == 0  # only the matched pairs are compared
+
+
+def test_the_adapter_is_a_two_layer_mlp_trained_beside_the_student():
+    adapter = DecoderAdapter(8)
+    assert [type(m).__name__ for m in adapter.net] == ["Linear", "ReLU", "Linear"]
+    features = torch.randn(2, 2, 18, 8)
+    loss = decoder_distillation(features, torch.randn(2, 2, 18, 8), adapter)
+    loss.backward()
+    assert all(p.grad is not None for p in adapter.parameters())
+
+
+def boxes(xy: list[tuple[float, float]]) -> torch.Tensor:
+    out = torch.zeros(len(xy), 6)
+    out[:, :2] = torch.tensor(xy) / 50.0
+    out[:, 2] = 1.0
+    return out
+
+
+def test_hungarian_matching_pairs_each_query_with_its_agent():
+    targets = boxes([(30.0, 0.0), (10.0, 3.5), (-5.0, -3.5), (80.0, 0.0)])[None]
+    visible = torch.tensor([[True, True, True, False]])  # the agent 80 m ahead is outside the raster
+    predicted = boxes([(-5.2, -3.4), (0.0, 0.0), (29.0, 0.3), (10.5, 3.0)])[None]
+    objectness = torch.zeros(1, 4)
+    found = match(objectness, predicted, targets, visible, hungarian=True)
+    assert dict(zip(found.query.tolist(), found.slot.tolist())) == {0: 2, 2: 0, 3: 1}
+    assert found.frame.tolist() == [0, 0, 0]
+    fixed = match(objectness, predicted, targets, visible, hungarian=False)  # i-th query, i-th nearest agent
+    assert dict(zip(fixed.query.tolist(), fixed.slot.tolist())) == {0: 2, 1: 1, 2: 0}
+    nobody = match(objectness, predicted, targets, torch.zeros_like(visible), hungarian=True)
+    assert len(nobody.frame) == 0
+
+
+def make_student(generative: bool = True) -> Student:
+    torch.manual_seed(0)
+    anchors = torch.randn(18, 8, 3)
+    return Student(StudentConfig(planner=TeacherConfig(dim=32, heads=2), generative=generative), anchors, 96)
+
+
+def bev_batch(batch: int = 3) -> dict[str, torch.Tensor]:
+    g = torch.Generator().manual_seed(3)
+    status = torch.zeros(batch, 10)
+    status[:, 6] = 10.0
+    bev = (torch.rand(batch, len(CHANNELS), 96, 96, generator=g) > 0.9).to(torch.uint8) * 255
+    return {"bev": bev, "status": status, "command": torch.tensor([0, 1, 2])[:batch]}
+
+
+def test_student_shapes_and_deterministic_inference():
+    student = make_student().eval()
+    batch = bev_batch()
+    with torch.no_grad():
+        out = student(batch)
+        torch.manual_seed(123)  # inference draws no noise: the random state does not matter
+        again = student(batch)
+    assert out["logits"].shape == (3, 18)
+    assert out["trajectories"].shape == (3, 18, 8, 3)
+    assert out["status"].shape == (3, 10)
+    assert out["decoder_features"].shape == (3, 2, 18, 32)
+    assert out["agent_features"].shape == (3, 16, 32) and out["motion"].shape == (3, 16, 8, 2)
+    assert "generative_kl" not in out
+    torch.testing.assert_close(out["trajectories"], again["trajectories"], rtol=0, atol=0)
+
+
+def test_generative_module_samples_the_future_in_training_and_takes_the_present_mean_after():
+    torch.manual_seed(0)
+    module = GenerativeModule(8)
+    x = torch.randn(2, 3, 8)
+    future = torch.randn(2, 3, 8, 2)
+    valid = torch.tensor([[True, True, False], [True, False, False]])
+    _, kl = module(x, future, valid, zeta=0.5)
+    assert kl is not None and kl > 0
+    one, _ = module(x, future, valid, zeta=0.5)
+    two, _ = module(x, future, valid, zeta=0.5)
+    assert not torch.equal(one, two)  # a sample each call
+    assert torch.equal(one[1, 1:], two[1, 1:])  # no future recorded: the present mean, no sample
+    inferred, none = module(x, None, None, zeta=0.5)
+    assert none is None
+    torch.testing.assert_close(inferred, module(x, None, None, zeta=1.0)[0], rtol=0, atol=0)
+
+
+def test_each_frame_gets_its_scenarios_speed_range():
+    batch = {"command": torch.zeros(2, dtype=torch.long), "speed_range": torch.tensor([[0.0, 10.0], [0.0, 30.0]])}
+    assert speed_ranges(batch, LossConfig()).tolist() == [[0.0, 10.0], [0.0, 30.0]]
+    del batch["speed_range"]
+    assert speed_ranges(batch, LossConfig(speed_range=(0.0, 16.0))).tolist() == [[0.0, 16.0]] * 2
+
+
+def tiny_recipe(tmp_path: Path, name: str, **changes) -> Path:
+    recipe = {
+        "output": str(tmp_path / f"{name}.safetensors"),
+        "run_dir": str(tmp_path / name),
+        "teacher": str(ROOT / "agents" / "weights" / "teacher.safetensors"),
+        "scenarios": ["tests/data/merge-short.yaml"],
+        "seed": 0,
+        "batch_size": 16,
+        "threads": 1,
+        "workers": 1,
+        "validation_share": 0.34,
+        "model": {"agent_queries": 4, "agent_layers": 1},
+        "rounds": [
+            {"driver": "expert", "episodes": 3, "first_seed": 0, "epochs": 1},
+            {"driver": "learner", "episodes": 1, "first_seed": 10, "epochs": 1},
+        ],
+    } | changes
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(recipe))
+    return path
+
+
+def test_online_distillation_schedule_end_to_end(tmp_path, monkeypatch):
+    """One expert round and one round the student drives, distilled, resumed, driven: the CI-sized schedule."""
+    from simbench.runner import Job, run_episode
+    from simbench.training import load_trainer
+
+    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path / "cache"))
+    recipe = tiny_recipe(tmp_path, "student")
+    load_trainer("student")(recipe, None)
+    state, metadata = load_weights(tmp_path / "student.safetensors")
+    assert metadata["kind"] == "student" and metadata["bev"]["size"] == 96
+    assert any(k.startswith("qnets.") for k in state)  # the RL term's Q networks travel with the weights
+    assert not any(k.startswith("adapter.") for k in state)  # the adapter is used only in training
+    log = (tmp_path / "student" / "log.csv").read_text().splitlines()
+    assert len(log) == 3  # header and two rounds
+    for term in ("il_traj", "il_cls", "detection", "motion", "generative_kl", "rl_q", "kd_instance", "kd_decoder"):
+        assert f"train_{term}" in log[0], term
+    learner = yaml.safe_load((tmp_path / "student" / "round1" / "manifest.json").read_text())
+    assert learner["scenarios"]["merge-short"]["driver"] == "student"
+
+    # an interrupted run resumes: the finished rounds are neither collected nor trained again
+    checkpoint = tmp_path / "student" / "round1.safetensors"
+    written = checkpoint.stat().st_mtime_ns
+    load_trainer("student")(recipe, None)
+    assert checkpoint.stat().st_mtime_ns == written
+    assert torch.equal(load_weights(tmp_path / "student.safetensors")[0]["planner.anchors"], state["planner.anchors"])
+
+    monkeypatch.setenv("SIMBENCH_STUDENT_WEIGHTS", str(tmp_path / "student.safetensors"))
+    record = run_episode(Job("student", "tests/data/merge-short.yaml", 5))
+    assert record["failure"] is None and record["steps"] > 0
+
+
+def test_the_imitation_arm_trains_without_the_teachers_targets(tmp_path, monkeypatch):
+    from simbench.training import load_trainer
+
+    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path / "cache"))
+    changes = {
+        "model": {"agent_queries": 4, "agent_layers": 1, "generative": False},
+        "loss": {"rl_weight": 0.0},
+        "distill": {"kd_weight": 0.0},
+        "rounds": [{"driver": "expert", "episodes": 2, "first_seed": 0, "epochs": 1}],
+    }
+    load_trainer("student")(tiny_recipe(tmp_path, "student-il", **changes), None)
+    state, _ = load_weights(tmp_path / "student-il.safetensors")
+    assert not any(k.startswith(("qnets.", "ego_generative.", "agent_generative.")) for k in state)
+    header = (tmp_path / "student-il" / "log.csv").read_text().splitlines()[0]
+    assert "kd_" not in header and "generative" not in header and "rl_" not in header
+    model, _ = load_model(tmp_path / "student-il.safetensors")
+    assert isinstance(model, Student)
+
+
+def test_a_first_round_the_student_drives_is_refused(tmp_path):
+    from simbench.errors import UserError
+    from simbench.training import load_trainer
+
+    rounds = [{"driver": "learner", "episodes": 1, "first_seed": 0, "epochs": 1}]
+    with pytest.raises(UserError, match="first round's driver must be 'expert'"):
+        load_trainer("student")(tiny_recipe(tmp_path, "bad", rounds=rounds), None)
+    assert not (tmp_path / "bad").exists()
