@@ -9,17 +9,20 @@ mkdir -p "$out"
 scenarios=(-s highway -s merge -s roundabout -s intersection -s sumo-merge -s sumo-intersection -s merge-dense -s intersection-dense)
 start=$(date +%s)
 # pdm-closed first: its runs fill the EP reference cache that every other agent is scored against.
-for agent in pdm-closed idm constant-velocity bev-rules teacher teacher-bc ego-mlp ppo; do
+for agent in pdm-closed idm constant-velocity bev-rules teacher teacher-bc ego-mlp ppo student student-il; do
   simbench run --agent "$agent" "${scenarios[@]}" --episodes 50 --seed 1000 --workers 2 \
     --out "$out/$agent.jsonl" --resume
 done
-echo "grid wall time (8 agents x 8 scenarios x 50 seeds): $(( $(date +%s) - start )) s"
+echo "grid wall time (10 agents x 8 scenarios x 50 seeds): $(( $(date +%s) - start )) s"
 for agent in teacher-no-rl teacher-focal teacher-no-recovery; do
   simbench run --agent "$agent" "${scenarios[@]}" --episodes "$ablation_episodes" --seed 1000 --workers 2 \
     --out "$out/ablations/$agent.jsonl" --resume
 done
-# The shipped teacher choosing its mode with the collision-aware rescore: same weights, so all 50 seeds.
-simbench run --agent teacher-rescore "${scenarios[@]}" --episodes 50 --seed 1000 --workers 2 \
-  --out "$out/ablations/teacher-rescore.jsonl" --resume
+# The shipped teacher choosing its mode with the collision-aware rescore, and with its input cut to what the
+# student's raster shows (information parity): same weights, so all 50 seeds.
+for agent in teacher-rescore teacher-raster-view; do
+  simbench run --agent "$agent" "${scenarios[@]}" --episodes 50 --seed 1000 --workers 2 \
+    --out "$out/ablations/$agent.jsonl" --resume
+done
 echo "total wall time with ablations: $(( $(date +%s) - start )) s"
 simbench leaderboard "$out"/*.jsonl --csv "$out/leaderboard.csv" --markdown "$out/leaderboard.md"

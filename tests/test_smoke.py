@@ -1,4 +1,5 @@
-"""Closed-loop smoke test (CI): a rule-based agent on two scenarios with 2 workers, leaderboard CSV, rerun."""
+"""Closed-loop smoke tests (CI): a rule-based agent on two scenarios with 2 workers, leaderboard CSV, rerun; and
+the main job, the shipped student, with 2 workers."""
 
 from __future__ import annotations
 
@@ -60,3 +61,18 @@ def test_closed_loop_smoke_two_workers(tmp_path):
     for key, record in first.items():
         for score in ("pdms", "nc", "dac", "ttc", "comfort", "ep", "progress_m"):
             assert second[key][score] == record[score], (key, score)
+
+
+def test_main_job_the_student_on_merge_with_two_workers(tmp_path):
+    """README's main job, shortened to 2 seeds: the shipped student drives merge closed loop on 2 workers."""
+    env = dict(os.environ, SIMBENCH_CACHE=str(tmp_path / "cache"))
+    env.pop("SIMBENCH_STUDENT_WEIGHTS", None)
+    out = tmp_path / "student.jsonl"
+    command = [sys.executable, "-m", "simbench.cli", "run", "--agent", "student", "--scenario", "merge"]
+    result = subprocess.run(
+        [*command, "--episodes", "2", "--workers", "2", "--out", str(out)], capture_output=True, text=True, env=env
+    )
+    assert result.returncode == 0, result.stderr
+    records = [json.loads(line) for line in out.read_text().splitlines()]
+    assert [r["seed"] for r in sorted(records, key=lambda r: r["seed"])] == [0, 1]
+    assert all(r["agent"] == "student" and r["failure"] is None and r["steps"] > 50 for r in records)

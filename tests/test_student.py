@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 import yaml
@@ -234,3 +235,35 @@ def test_a_first_round_the_student_drives_is_refused(tmp_path):
     with pytest.raises(UserError, match="first round's driver must be 'expert'"):
         load_trainer("student")(tiny_recipe(tmp_path, "bad", rounds=rounds), None)
     assert not (tmp_path / "bad").exists()
+
+
+def test_the_raster_view_teacher_sees_only_what_the_students_raster_shows():
+    from agents.distilldrive.agent import TeacherRasterViewAgent
+    from simbench.observe.structured import StructuredObservation
+
+    agent = TeacherRasterViewAgent()
+    assert agent.raster.metres_ahead > 55.0
+    agents = np.zeros((3, 4, 9), np.float32)
+    agents[..., 8] = 1.0
+    agents[0, :, 0] = 20.0  # inside at every step
+    agents[1, :, 0] = 70.0  # beyond the raster's 55.4 m
+    agents[2, :, 0] = [60.0, 58.0, 56.0, 40.0]  # entered the raster at its last step
+    lanes = np.zeros((2, 3, 8), np.float32)
+    lanes[0, :, 0] = [10.0, 50.0, 90.0]
+    lanes[1, :, 1] = [-40.0, 0.0, 40.0]
+    structured = StructuredObservation(
+        agents=agents,
+        agent_mask=np.ones(3, bool),
+        agent_ids=np.arange(3),
+        lanes=lanes,
+        lane_mask=np.ones((2, 3), bool),
+        lane_types=np.zeros(2, np.int64),
+        command=1,
+        status=np.zeros(10, np.float32),
+        ego_history=np.zeros((4, 6), np.float32),
+    )
+    cut = agent.cut(structured)
+    assert cut.agent_mask.tolist() == [True, False, True]
+    assert cut.agents[2, :, 8].tolist() == [0.0, 0.0, 0.0, 1.0]
+    assert cut.lane_mask.tolist() == [[True, True, False], [False, True, False]]
+    assert structured.agent_mask.all()  # the observation itself is left as it was

@@ -14,6 +14,7 @@ from simbench.agent import Agent, AgentInput
 from simbench.checkpoints import load_metadata, load_state
 from simbench.control import Plan
 from simbench.errors import UserError
+from simbench.observe.structured import StructuredObservation
 
 if TYPE_CHECKING:
     import torch
@@ -122,15 +123,17 @@ class TeacherRasterViewAgent(TeacherAgent):
         x, y = xy[..., 0], xy[..., 1]
         return (x < self.raster.metres_ahead) & (x > -self.raster.metres_behind) & (np.abs(y) < half_width)
 
-    def act(self, observation: AgentInput) -> Plan:
-        s = observation.structured
+    def cut(self, s: StructuredObservation) -> StructuredObservation:
+        """The structured input less what lies outside the raster: agent steps (each past step is seen only
+        where the raster shows it) and lane points."""
         agents = s.agents.copy()
-        agents[..., 8] *= self.inside(agents[..., :2])  # each past step is seen only where the raster shows it
+        agents[..., 8] *= self.inside(agents[..., :2])
+        agent_mask = s.agent_mask & (agents[:, -1, 8] > 0)
         lane_mask = s.lane_mask & self.inside(s.lanes[..., :2])
-        cut = dataclasses.replace(
-            s, agents=agents, agent_mask=s.agent_mask & (agents[:, -1, 8] > 0), lane_mask=lane_mask
-        )
-        return super().act(dataclasses.replace(observation, structured=cut))
+        return dataclasses.replace(s, agents=agents, agent_mask=agent_mask, lane_mask=lane_mask)
+
+    def act(self, observation: AgentInput) -> Plan:
+        return super().act(dataclasses.replace(observation, structured=self.cut(observation.structured)))
 
 
 class TeacherBCAgent(TeacherAgent):

@@ -31,6 +31,13 @@ def _manifest(root: Path) -> dict:
     return json.loads((root / "manifest.json").read_text())
 
 
+def speed_range_of(shard: Path, frames: int) -> np.ndarray:
+    """[frames, 2] the speed range of the shard's scenario (from its dataset's manifest): the RL status term
+    rewards a speed inside it, so a crossing's frames are not judged by the motorway's range."""
+    low, high = _manifest(shard.parent.parent)["scenarios"][shard.parent.name]["speed_range"]
+    return np.tile(np.array([low, high], np.float32), (frames, 1))
+
+
 def shard_paths(root: Path, scenarios: list[str] | None = None) -> list[Path]:
     manifest = root / "manifest.json"
     if not manifest.exists():
@@ -56,6 +63,7 @@ class FrameDataset(Dataset):
                     continue  # an episode with injected control noise
                 for key in keys:
                     arrays[key].append(shard[key])
+                arrays.setdefault("speed_range", []).append(speed_range_of(path, len(shard["command"])))
         self.tensors = {key: torch.from_numpy(np.concatenate(value)) for key, value in arrays.items()}
         for key, tensor in self.tensors.items():
             if tensor.dtype == torch.float64:
@@ -151,8 +159,7 @@ class StudentFrames:
                 frames["agents_now"] = shard["agents"][:, :, -1:]
                 if self.teacher is not None:
                     frames |= self._teacher_outputs({key: shard[key] for key in TEACHER_INPUTS})
-            low, high = _manifest(path.parent.parent)["scenarios"][path.parent.name]["speed_range"]
-            frames["speed_range"] = np.tile(np.array([low, high], np.float32), (len(frames["command"]), 1))
+            frames["speed_range"] = speed_range_of(path, len(frames["command"]))
             self.shards[path] = frames
 
     @torch.no_grad()

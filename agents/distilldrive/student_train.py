@@ -279,6 +279,10 @@ def train_student(config_path: Path, out: Path | None = None) -> None:
             rows.append(row)
             write_log(log_path, rows)
             progress.update(rounds, advance=1, status=f"round {index}: val L2@3s {row['val_l2_3s']:.2f} m")
+            progress.console.print(
+                f"round {index} ({spec.driver} drives): collected in {collected_s:.0f} s, trained on "
+                f"{row['train_frames']} frames, {row['round_s']:.0f} s in all; val L2@3s {row['val_l2_3s']:.2f} m"
+            )
     total_s = sum(float(row["round_s"]) for row in rows)
     # The shipped file: the student and the Q networks (a later fine-tune continues them); the adapter is
     # used only in training and left out.
