@@ -56,7 +56,7 @@ class DuckTypedAgent:
 
     def act(self, observation: AgentInput) -> Plan:
         assert observation.world is None, "undeclared privileged input leaked"
-        assert observation.bev.shape == (9, 128, 128) and observation.bev.dtype == np.uint8
+        assert observation.bev.shape == (11, 128, 128) and observation.bev.dtype == np.uint8
         assert observation.structured.agents.shape == (32, 4, 9)
         return _straight(observation)
 

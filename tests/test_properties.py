@@ -44,7 +44,9 @@ def _random_trace(data) -> Trace:
     speed = data.draw(st.floats(0.0, 30.0), label="speed")
     accel = data.draw(st.floats(-6.0, 4.0), label="accel")
     yaw_rate = data.draw(st.floats(-0.3, 0.3), label="yaw_rate")
-    y0 = data.draw(st.floats(-3.0, 7.0), label="y0")
+    # On a millimetre grid: an ego 1e-69 m beside a coincident agent has a bearing that a 100 m translation
+    # rounds away (ahead vs beside), a floating-point accident rather than a scoring rule.
+    y0 = round(data.draw(st.floats(-3.0, 7.0), label="y0"), 3)
     speeds = np.maximum(0.0, speed + accel * DT * np.arange(n))
     heading = yaw_rate * DT * np.arange(n)
     x = np.concatenate([[0.0], np.cumsum(speeds[:-1] * np.cos(heading[:-1]) * DT)])

@@ -16,14 +16,18 @@ CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 
 def trainer_of(config: Path) -> str:
-    return "ppo" if config.stem == "ppo" else "ego-mlp" if config.stem == "ego-mlp" else "teacher"
+    if config.stem in ("ppo", "ego-mlp"):
+        return config.stem
+    return "student" if config.stem.startswith("student") else "teacher"
 
 
 def recipe_of(trainer: str) -> type:
     from agents.distilldrive.recipes import EgoMLPRecipe, TeacherRecipe
+    from agents.distilldrive.student_train import StudentRecipe
     from agents.ppo import PPORecipe
 
-    return {"teacher": TeacherRecipe, "ego-mlp": EgoMLPRecipe, "ppo": PPORecipe}[trainer]
+    recipes = {"teacher": TeacherRecipe, "ego-mlp": EgoMLPRecipe, "ppo": PPORecipe, "student": StudentRecipe}
+    return recipes[trainer]
 
 
 @pytest.mark.parametrize("config", sorted(CONFIGS.glob("*.yaml")), ids=lambda p: p.stem)
