@@ -44,8 +44,8 @@ def _random_trace(data) -> Trace:
     speed = data.draw(st.floats(0.0, 30.0), label="speed")
     accel = data.draw(st.floats(-6.0, 4.0), label="accel")
     yaw_rate = data.draw(st.floats(-0.3, 0.3), label="yaw_rate")
-    # On a millimetre grid: an ego 1e-69 m beside a coincident agent has a bearing that a 100 m translation
-    # rounds away (ahead vs beside), a floating-point accident rather than a scoring rule.
+    # Positions on a millimetre grid: an ego 1e-69 m beside an agent at its own centre has a bearing that a
+    # 100 m translation rounds away (ahead vs beside), a floating-point accident rather than a scoring rule.
     y0 = round(data.draw(st.floats(-3.0, 7.0), label="y0"), 3)
     speeds = np.maximum(0.0, speed + accel * DT * np.arange(n))
     heading = yaw_rate * DT * np.arange(n)
@@ -53,7 +53,7 @@ def _random_trace(data) -> Trace:
     y = y0 + np.concatenate([[0.0], np.cumsum(speeds[:-1] * np.sin(heading[:-1]) * DT)])
     others = []
     for k in range(data.draw(st.integers(0, 2), label="others")):
-        ox = data.draw(st.floats(-20.0, 60.0), label=f"x{k}")
+        ox = round(data.draw(st.floats(-20.0, 60.0), label=f"x{k}"), 3)
         oy = data.draw(st.sampled_from([0.0, 4.0]), label=f"y{k}")
         ov = data.draw(st.floats(0.0, 30.0), label=f"v{k}")
         others.append(Other(x=ox + ov * DT * np.arange(n), y=oy, vx=ov))

@@ -36,7 +36,15 @@ from agents.distilldrive.distill import (
 from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_loss
 from agents.distilldrive.recipes import Share
 from agents.distilldrive.student import Student, StudentConfig
-from agents.distilldrive.train import _progress, open_loop_metrics, save_state, seed_everything, select_modes
+from agents.distilldrive.train import (
+    _progress,
+    accumulate,
+    open_loop_metrics,
+    save_state,
+    seed_everything,
+    select_modes,
+    step,
+)
 from simbench.collect import collect
 from simbench.config import load_yaml
 from simbench.errors import UserError, make_folder
@@ -189,13 +197,8 @@ class Trainer:
             sums = {}
             for batch in frames.batches(data, self.recipe.batch_size, generator):
                 loss, terms = self.losses(batch)
-                optimizer.zero_grad()
-                loss.backward()
-                torch.nn.utils.clip_grad_norm_(params, 5.0)
-                optimizer.step()
-                scheduler.step()
-                for key, value in terms.items():
-                    sums[key] = sums.get(key, 0.0) + value * len(batch["command"])
+                step(loss, optimizer, scheduler, params)
+                accumulate(sums, terms, len(batch["command"]))
                 progress.update(task, advance=1, status=f"loss {terms['total']:.3f}")
         progress.remove_task(task)
         return {f"train_{k}": v / n for k, v in sums.items()} | {"train_frames": n}

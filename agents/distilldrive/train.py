@@ -167,13 +167,8 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
                     rl, rl_terms = qnets.loss(out, batch, loss_cfg, best)
                     loss = loss + loss_cfg.rl_weight * rl
                     terms |= rl_terms
-                optimizer.zero_grad()
-                loss.backward()
-                torch.nn.utils.clip_grad_norm_(params, 5.0)
-                optimizer.step()
-                scheduler.step()
-                for key, value in terms.items():
-                    sums[key] = sums.get(key, 0.0) + value * len(batch["command"])
+                step(loss, optimizer, scheduler, params)
+                accumulate(sums, terms, len(batch["command"]))
             row = {"epoch": epoch, **{f"train_{k}": v / len(train_set) for k, v in sums.items()}}
             row |= {f"val_{k}": v for k, v in evaluate_teacher(model, val_set, loss_cfg).items()}
             row["elapsed_s"] = time.perf_counter() - started
@@ -192,6 +187,21 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
     output = Path(recipe.output)
     save_weights(model, output, metadata | {"epoch": recipe.epochs - 1, "train_time_s": time.perf_counter() - started})
     print(f"wrote {output} after {time.perf_counter() - started:.0f} s; log {log_path}")
+
+
+def step(loss: torch.Tensor, optimizer, scheduler, params: list[torch.nn.Parameter]) -> None:
+    """One optimiser step with the gradient norm clipped at 5 and the learning-rate schedule advanced."""
+    optimizer.zero_grad()
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(params, 5.0)
+    optimizer.step()
+    scheduler.step()
+
+
+def accumulate(sums: dict[str, float], terms: dict[str, float], frames: int) -> None:
+    """Add one batch's loss terms, weighted by its frames, to the epoch's sums (for per-frame means)."""
+    for key, value in terms.items():
+        sums[key] = sums.get(key, 0.0) + value * frames
 
 
 def drop_past_motion(history: torch.Tensor, share: float, generator: torch.Generator) -> torch.Tensor:
