@@ -106,6 +106,7 @@ class PPOAgent(Agent):
 
     name = "ppo"
     inputs = frozenset({"structured", "status"})
+    action = "control"
 
     def __init__(self, weights: str | Path = WEIGHTS) -> None:
         self.weights = Path(weights)

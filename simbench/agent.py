@@ -22,6 +22,7 @@ import numpy as np
 
 from simbench.control import Control, Plan
 from simbench.errors import UserError
+from simbench.modes import CLOSED_LOOP, OPEN_LOOP
 from simbench.observe.bev import BevConfig
 from simbench.observe.structured import StructuredObservation
 from simbench.scenario import ScenarioSpec
@@ -49,6 +50,8 @@ class Agent(ABC):
 
     name: ClassVar[str] = ""
     inputs: ClassVar[frozenset[str]] = frozenset({"status"})
+    # What act() returns: "plan", or "control" for a policy that steers directly (open loop scores plans only).
+    action: ClassVar[str] = "plan"
     bev_config: BevConfig = BevConfig()  # the raster the runner draws for an agent with the "bev" input
 
     def reset(self, scenario: ScenarioSpec, seed: int) -> None:
@@ -105,12 +108,15 @@ def make_agent(name: str) -> Agent:
     return load_agent_class(name)()
 
 
-def check_agent(name: str) -> None:
+def check_agent(name: str, mode: str = CLOSED_LOOP) -> None:
     """Build the agent once before any worker starts, so that a mistake in its own set-up (a weights file
-    that is missing, say) stops the command with its message instead of failing every episode."""
+    that is missing, say) stops the command with its message instead of failing every episode; and refuse
+    a mode the agent cannot be evaluated in."""
     try:
-        make_agent(name)
+        agent = make_agent(name)
     except UserError:
         raise
     except Exception as error:  # noqa: BLE001 - a user's agent may raise anything; report it, not a traceback
         raise UserError(f"agent '{name}' could not be set up: {type(error).__name__}: {error}") from None
+    if mode == OPEN_LOOP and getattr(agent, "action", "plan") != "plan":
+        raise UserError(f"agent '{name}' returns controls, not plans, and open loop scores plans: run it closed loop")

@@ -97,7 +97,9 @@ class Tracker:
     (creeping, stopping), along the plan's end heading.
     """
 
-    def __init__(self, dt: float, limits: VehicleLimits = VehicleLimits()) -> None:
+    def __init__(self, dt: float, limits: VehicleLimits = VehicleLimits(), accel: float = 0.0) -> None:
+        """``accel``: the acceleration applied before the first step, from which the jerk limit starts (a rollout
+        from a recorded state continues that state's acceleration instead of restarting from 0)."""
         self.dt = dt
         self.limits = limits
         self._path: np.ndarray | None = None
@@ -106,7 +108,7 @@ class Tracker:
         self._stations: np.ndarray | None = None
         self._end_direction = np.array([1.0, 0.0])
         self._t0 = 0.0
-        self._last_accel = 0.0
+        self._last_accel = accel
 
     def set_plan(self, plan: Plan, ego: EgoState, t: float) -> None:
         poses_world = to_world(plan.poses[:, :2], ego.xy, ego.heading)

@@ -32,7 +32,7 @@ import signal
 import time
 from collections import deque
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from multiprocessing import get_context
 from multiprocessing.connection import Connection, wait
 from multiprocessing.process import BaseProcess
@@ -244,7 +244,7 @@ def _iter_ray(
     task = ray.remote(num_cpus=1, max_retries=MAX_ATTEMPTS - 1)(_ray_episode)
     if save_traces:
         save_traces = str(Path(save_traces).resolve())
-    refs = {task.remote(Job(j.agent, _absolute(j.scenario), j.seed), save_traces, plan_timeout): j for j in jobs}
+    refs = {task.remote(replace(j, scenario=_absolute(j.scenario)), save_traces, plan_timeout): j for j in jobs}
     try:
         while refs:
             done, _ = ray.wait(list(refs), num_returns=1)

@@ -28,11 +28,13 @@ import numpy as np
 from simbench import __version__
 from simbench.agent import Agent, AgentInput, make_agent
 from simbench.backends import ONE_PER_PROCESS, Backend, make_backend
+from simbench.backends.replay import ReplayBackend
 from simbench.control import Control, Plan, Tracker
 from simbench.errors import UserError
+from simbench.modes import CLOSED_LOOP, DEFAULT_SETTING, OPEN_LOOP, REACTIVE, REPLAY, resolve_setting, setting_of
 from simbench.observe import BevConfig, BevRenderer, StructuredObserver, ego_status
 from simbench.scenario import ScenarioSpec, load_scenario
-from simbench.scoring import classify_collisions, score_trace
+from simbench.scoring import classify_collisions, score_open_loop, score_trace
 from simbench.trace import EGO_FIELDS, Trace
 from simbench.world import World
 
@@ -46,6 +48,11 @@ class Job:
     agent: str
     scenario: str  # a shipped scenario name or a YAML path
     seed: int
+    mode: str = CLOSED_LOOP  # simbench.modes: closed-loop | open-loop
+    traffic: str = REACTIVE  # reactive | replay (the reference planner's log of this scenario and seed)
+
+    def __post_init__(self) -> None:
+        resolve_setting(self.mode, self.traffic)  # a setting that does not exist is the caller's mistake
 
 
 def cache_dir() -> Path:
@@ -144,21 +151,31 @@ class ClosedLoop:
     """The closed loop of one episode, one planning period at a time: observe -> act -> track -> step.
 
     Used by :class:`EpisodeRunner` with an agent and by the Gymnasium env with a policy's actions,
-    so both run the same loop and record the same Trace.
+    so both run the same loop and record the same Trace. With ``replay`` the Worlds come from a recorded
+    episode instead of the scenario's simulator (log-replay traffic, or open loop when the replay also moves
+    the ego): the episode then also ends where the log does.
     """
 
-    def __init__(self, spec: ScenarioSpec, inputs: frozenset[str], bev_config: BevConfig = BevConfig()) -> None:
+    def __init__(
+        self,
+        spec: ScenarioSpec,
+        inputs: frozenset[str],
+        bev_config: BevConfig = BevConfig(),
+        replay: ReplayBackend | None = None,
+    ) -> None:
         self.spec = spec
         self.inputs = inputs  # may change between episodes (the runner's worker reuses one loop for every agent)
         self.structured, self.bev = StructuredObserver(), BevRenderer(bev_config)
-        self.backend: Backend | None = None  # built at the first reset, rebuilt after a simulator fault
+        self.replay = replay
+        self.backend: Backend | None = replay  # built at the first reset, rebuilt after a simulator fault
         # Data collection injects noise into the executed control to record recoveries (None: clean).
         self.control_noise: Callable[[Control], Control] | None = None
 
     def reset(self, seed: int) -> World:
-        _claim_simulator(self)
+        if self.replay is None:  # a replay holds no simulator
+            _claim_simulator(self)
         if self.backend is None:
-            self.backend = make_backend(self.spec)
+            self.backend = self.replay or make_backend(self.spec)
         self.tracker = Tracker(self.spec.dt)
         try:
             world = self.backend.reset(seed)
@@ -208,6 +225,8 @@ class ClosedLoop:
     def apply(self, action: Plan | Control, latency_ms: float = 0.0) -> None:
         """Execute an action for one replanning period (or until the episode ends)."""
         action = _validated(action)
+        if isinstance(action, Control) and self.replay is not None and self.replay.ego_on_log:
+            raise InvalidAction("open loop scores plans, and act() returned a Control")
         if isinstance(action, Plan):
             self.tracker.set_plan(action, self.world.ego, self.world.t)
             self.plans.append((len(self.worlds) - 1, action, latency_ms))
@@ -230,6 +249,8 @@ class ClosedLoop:
                 self.termination = "route_completed"
             elif len(self.worlds) > self.spec.n_steps:
                 self.termination = "time_limit"
+            elif self.replay is not None and self.replay.at_end:
+                self.termination = "log_end"
             if self.done:
                 return
 
@@ -284,11 +305,18 @@ def worker_loop(spec: ScenarioSpec, inputs: frozenset[str], bev_config: BevConfi
 
 
 class EpisodeRunner:
-    """Plays one agent on one scenario and returns the recorded Trace."""
+    """Plays one agent on one scenario and returns the recorded Trace: in the scenario's simulator (the
+    process's reused loop), or in a ``replay`` of a recorded episode (a loop of its own: it is cheap)."""
 
-    def __init__(self, agent: Agent, spec: ScenarioSpec, clock: PlanClock | None = None) -> None:
+    def __init__(
+        self, agent: Agent, spec: ScenarioSpec, clock: PlanClock | None = None, replay: ReplayBackend | None = None
+    ) -> None:
         self.agent = agent
-        self.loop = worker_loop(spec, agent.inputs, getattr(agent, "bev_config", BevConfig()))
+        bev_config = getattr(agent, "bev_config", BevConfig())
+        if replay is None:
+            self.loop = worker_loop(spec, agent.inputs, bev_config)
+        else:
+            self.loop = ClosedLoop(spec, agent.inputs, bev_config, replay)
         self.clock = clock or PlanClock(None)
 
     def run(self, seed: int, meta: dict[str, Any]) -> Trace:
@@ -342,6 +370,10 @@ def _reference_key(spec: ScenarioSpec, seed: int) -> Path:
     return cache_dir() / "reference" / f"{spec.name}-{digest}" / f"{seed}.json"
 
 
+def _reference_log_path(spec: ScenarioSpec, seed: int) -> Path:
+    return _reference_key(spec, seed).with_suffix(".npz")
+
+
 def cached_reference_progress(scenario: str, seed: int) -> float | None:
     """The reference planner's progress (m) if already computed for this scenario and seed, else None."""
     try:
@@ -356,22 +388,47 @@ def reference_progress(spec: ScenarioSpec, seed: int) -> float:
     path = _reference_key(spec, seed)
     if path.exists():
         return float(json.loads(path.read_text())["progress_m"])
-    trace = EpisodeRunner(make_agent(REFERENCE_AGENT), spec).run(seed, {"agent": REFERENCE_AGENT})
+    return _store_reference(spec, seed, _play_reference(spec, seed))
+
+
+def reference_log(spec: ScenarioSpec, seed: int) -> Trace:
+    """The reference planner's episode on this scenario and seed, with reactive traffic: the log that replayed
+    traffic and open loop play back. Recorded once and cached beside its progress."""
+    path = _reference_log_path(spec, seed)
+    if path.exists():
+        return Trace.load(path)
+    trace = _play_reference(spec, seed)
+    _store_reference(spec, seed, trace)
+    return trace
+
+
+def _play_reference(spec: ScenarioSpec, seed: int) -> Trace:
+    meta = {"agent": REFERENCE_AGENT, "scenario": spec.name, "seed": seed, "simbench_version": __version__}
+    return EpisodeRunner(make_agent(REFERENCE_AGENT), spec).run(seed, meta)
+
+
+def _store_reference(spec: ScenarioSpec, seed: int, trace: Trace) -> float:
+    """Cache the reference's progress and, for a complete episode, its log; returns the progress."""
     progress = score_trace(trace, None).progress_m
-    _store_reference(path, progress)
-    return progress
-
-
-def _store_reference(path: Path, progress: float) -> None:
+    path = _reference_key(spec, seed)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(f".{os.getpid()}.tmp")
     tmp.write_text(json.dumps({"progress_m": progress}))
     tmp.replace(path)
+    if not trace.meta.get("failure"):
+        log = _reference_log_path(spec, seed)
+        tmp = log.with_suffix(f".{os.getpid()}.npz")
+        trace.save(tmp)
+        tmp.replace(log)
+    return progress
 
 
-def trace_path(root: str | Path, agent: str, scenario: str, seed: int) -> Path:
-    """Where ``run_episode(..., save_traces=root)`` keeps a trace."""
-    return Path(root) / agent.replace(":", "_") / scenario / f"seed{seed}.npz"
+def trace_path(
+    root: str | Path, agent: str, scenario: str, seed: int, mode: str = CLOSED_LOOP, traffic: str = REACTIVE
+) -> Path:
+    """Where ``run_episode(..., save_traces=root)`` keeps a trace (the setting in the name, unless the default)."""
+    setting = "" if (mode, traffic) == DEFAULT_SETTING else f"-{mode}-{traffic}"
+    return Path(root) / agent.replace(":", "_") / scenario / f"seed{seed}{setting}.npz"
 
 
 def failure_record(job: Job, failure: str, wall_s: float = 0.0, scenario_name: str | None = None) -> dict[str, Any]:
@@ -384,6 +441,8 @@ def failure_record(job: Job, failure: str, wall_s: float = 0.0, scenario_name: s
         "agent": job.agent,
         "scenario": scenario_name,
         "seed": job.seed,
+        "mode": job.mode,
+        "traffic": job.traffic,
         "simbench_version": __version__,
         "termination": "failure",
         "steps": 0,
@@ -406,10 +465,19 @@ def run_episode(
     """
     started = time.perf_counter()
     spec = load_scenario(job.scenario)
-    meta = {"agent": job.agent, "scenario": spec.name, "seed": job.seed, "simbench_version": __version__}
+    meta = {
+        "agent": job.agent,
+        "scenario": spec.name,
+        "seed": job.seed,
+        "mode": job.mode,
+        "traffic": job.traffic,
+        "simbench_version": __version__,
+    }
     try:
         agent = make_agent(job.agent)
-        trace = EpisodeRunner(agent, spec, PlanClock(plan_timeout, on_deadline)).run(job.seed, meta)
+        log = reference_log(spec, job.seed) if job.traffic == REPLAY else None
+        replay = None if log is None else ReplayBackend(spec, log, ego_on_log=job.mode == OPEN_LOOP)
+        trace = EpisodeRunner(agent, spec, PlanClock(plan_timeout, on_deadline), replay).run(job.seed, meta)
     except SimulatorError as error:
         trace = None
         failure = f"simulator_error: {error}"
@@ -418,22 +486,21 @@ def run_episode(
         failure = f"agent_error: {type(error).__name__}: {error}"
     if trace is None:
         return failure_record(job, failure, time.perf_counter() - started, spec.name)
-    if job.agent == REFERENCE_AGENT and not trace.meta.get("failure"):
-        progress = score_trace(trace, None).progress_m
-        _store_reference(_reference_key(spec, job.seed), progress)
-        reference = progress
+    if job.mode == OPEN_LOOP:
+        score = score_open_loop(trace, log)
     else:
-        reference = reference_progress(spec, job.seed)
-    score = score_trace(trace, reference)
+        if job.agent == REFERENCE_AGENT and job.traffic == REACTIVE and not trace.meta.get("failure"):
+            _store_reference(spec, job.seed, trace)
+        score = score_trace(trace, reference_progress(spec, job.seed))
     if save_traces:
         trace.meta["score"] = score.to_dict()  # so a renderer shows the scores without rerunning the reference
-        trace.save(trace_path(save_traces, job.agent, spec.name, job.seed))
+        trace.save(trace_path(save_traces, job.agent, spec.name, job.seed, job.mode, job.traffic))
     record = dict(meta, termination=trace.meta["termination"], steps=len(trace) - 1)
     record.update(score.to_dict())
     record["wall_s"] = time.perf_counter() - started
     return record
 
 
-def job_key(record: dict[str, Any]) -> tuple[str, str, int]:
-    """(agent, scenario name, seed): what identifies an episode in a results file."""
-    return (record["agent"], record["scenario"], int(record["seed"]))
+def job_key(record: dict[str, Any]) -> tuple[str, str, int, str, str]:
+    """(agent, scenario name, seed, mode, traffic): what identifies an episode in a results file."""
+    return (record["agent"], record["scenario"], int(record["seed"]), *setting_of(record))

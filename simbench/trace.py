@@ -14,6 +14,20 @@ from simbench.control import Plan
 from simbench.world import Command, LaneMap, Route, World
 
 EGO_FIELDS = ("x", "y", "heading", "speed", "accel", "yaw_rate", "steer", "length", "width")
+# The arrays with one row per step, and those with one row per plan.
+STEP_FIELDS = (
+    "t",
+    "ego",
+    "agent_ids",
+    "agent_xy",
+    "agent_heading",
+    "agent_velocity",
+    "agent_length",
+    "agent_width",
+    "agent_kind",
+    "signals",
+)
+PLAN_FIELDS = ("plan_steps", "plan_poses", "plan_latency_ms")
 
 
 @dataclass
@@ -94,28 +108,17 @@ class Trace:
                     trace.plan_mode_scores[k, : len(plan.modes)] = plan.mode_scores
         return trace
 
+    def window(self, start: int, stop: int) -> Trace:
+        """Steps start .. stop - 1 as a trace of their own, without plans (e.g. the logged scene of one plan)."""
+        steps = slice(start, stop)
+        arrays = {name: getattr(self, name)[steps] for name in STEP_FIELDS}
+        return Trace(meta=dict(self.meta), lanes=self.lanes, route=self.route, **arrays)
+
     # -- persistence ---------------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
         """Compressed .npz; the lane map is stored as flat arrays so loading needs no pickle."""
         lanes = self.lanes
-        arrays: dict[str, np.ndarray] = {
-            name: getattr(self, name)
-            for name in (
-                "t",
-                "ego",
-                "agent_ids",
-                "agent_xy",
-                "agent_heading",
-                "agent_velocity",
-                "agent_length",
-                "agent_width",
-                "agent_kind",
-                "signals",
-                "plan_steps",
-                "plan_poses",
-                "plan_latency_ms",
-            )
-        }
+        arrays: dict[str, np.ndarray] = {name: getattr(self, name) for name in STEP_FIELDS + PLAN_FIELDS}
         if self.plan_modes is not None:
             arrays["plan_modes"], arrays["plan_mode_scores"] = self.plan_modes, self.plan_mode_scores
         arrays["lane_points"] = np.concatenate(lanes.centerlines)

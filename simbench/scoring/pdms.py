@@ -59,6 +59,12 @@ class EpisodeScore:
     mean_speed: float | None = None
     duration_s: float | None = None
     latency_ms: float | None = None
+    # Open loop only (simbench.scoring.open_loop): L2 (m) to the expert's plan at 1 / 2 / 3 s, and the share of
+    # plans whose poses overlap an agent's logged box.
+    l2_1s: float | None = None
+    l2_2s: float | None = None
+    l2_3s: float | None = None
+    plan_collision: float | None = None
     failure: str | None = None
 
     def to_dict(self) -> dict:
@@ -290,6 +296,12 @@ def score_trace(trace: Trace, reference_progress: float | None) -> EpisodeScore:
     score.pdms = combine(score.nc, score.dac, score.ttc, score.ep, score.comfort, score.tlc)
     score.ec = extended.extended_comfort(trace)
     score.lane_keeping = extended.lane_keeping(trace, in_junction)
+    score.epdms = extended_pdms(score)
+    return score
+
+
+def extended_pdms(score: EpisodeScore) -> float:
+    """EPDMS from a score's terms (NAVSIM v2, simbench.scoring.extended), HC being the comfort term C."""
     terms = {
         "ttc": score.ttc,
         "ep": score.ep,
@@ -297,5 +309,4 @@ def score_trace(trace: Trace, reference_progress: float | None) -> EpisodeScore:
         "comfort": score.comfort,
         "ec": score.ec,
     }
-    score.epdms = extended.epdms(score.nc, score.dac, score.tlc, terms)
-    return score
+    return extended.epdms(score.nc, score.dac, score.tlc, terms)
