@@ -51,11 +51,22 @@ def run(
     plan_timeout: float = typer.Option(
         10.0, min=0.0, help="Seconds one act() may take; a slower plan fails its episode ('timeout'). 0: no limit."
     ),
-    resume: bool = typer.Option(False, "--resume", help="Skip episodes (agent, scenario, seed) already in --out."),
+    mode: str = typer.Option(
+        "closed-loop", help="closed-loop: the ego drives | open-loop: moved along the reference log, each plan scored."
+    ),
+    traffic: str | None = typer.Option(
+        None,
+        help="reactive: the simulator's traffic | replay: the reference planner's log of the scenario and seed. "
+        "Default: reactive in closed loop, replay in open loop.",
+    ),
+    resume: bool = typer.Option(
+        False, "--resume", help="Skip episodes (agent, scenario, seed, mode, traffic) already in --out."
+    ),
     out: Path = typer.Option(Path("results.jsonl"), help="JSONL file; one line is appended per finished episode."),
     save_traces: Path | None = typer.Option(None, help="Keep each episode's trace (.npz) under this folder."),
 ) -> None:
-    """Run closed-loop episodes, append results to --out and print a summary table."""
+    """Run episodes (closed loop by default), append results to --out and print a summary table."""
+    import dataclasses
     import signal
     import warnings
 
@@ -66,6 +77,7 @@ def run(
     from simbench.backends import check_spec
     from simbench.executors import EXECUTORS, iter_results
     from simbench.leaderboard import build_leaderboard, repair_results
+    from simbench.modes import resolve_setting
     from simbench.runner import Job, job_key
     from simbench.scenario import load_scenario
 
@@ -75,7 +87,8 @@ def run(
         _fail("--address is for --executor ray")
     console = Console(stderr=True, width=None if sys.stderr.isatty() else 160)
     try:
-        check_agent(agent)
+        mode, traffic = resolve_setting(mode, traffic)
+        check_agent(agent, mode)
         specs = [load_scenario(s) for s in scenario]
         for spec in specs:
             check_spec(spec)
@@ -92,11 +105,11 @@ def run(
     except UserError as error:
         _fail(str(error))
     names = {s: spec.name for s, spec in zip(scenario, specs)}
-    jobs = [Job(agent, s, seed + k) for s in scenario for k in range(episodes)]
+    jobs = [Job(agent, s, seed + k, mode, traffic) for s in scenario for k in range(episodes)]
     records = []
     if resume:
         done = {job_key(r): r for r in existing}
-        keys = [(j.agent, names[j.scenario], j.seed) for j in jobs]
+        keys = [job_key(dataclasses.asdict(dataclasses.replace(j, scenario=names[j.scenario]))) for j in jobs]
         records = [done[key] for key in dict.fromkeys(keys) if key in done]
         jobs = [j for j, key in zip(jobs, keys) if key not in done]
         console.print(f"resume: skipping {len(records)} episodes already in {out}; {len(jobs)} to run")
@@ -140,9 +153,10 @@ def run(
 def _print_table(rows: list[dict], console) -> None:
     from rich.table import Table
 
-    table = Table(title="simbench summary (scores are 0-1 fractions)")
-    from simbench.leaderboard import COLUMNS as columns
+    from simbench.leaderboard import shown_columns
 
+    table = Table(title="simbench summary (scores are 0-1 fractions)")
+    columns = shown_columns(rows)
     for column in columns:
         table.add_column(column, justify="left" if column in ("agent", "scenario") else "right")
     for row in rows:
@@ -164,6 +178,31 @@ def _print_paired(rows: list[dict], first: str, second: str, console) -> None:
     console.print(table)
 
 
+def _print_comparison(comparison, console) -> None:
+    import math
+
+    from rich.table import Table
+
+    from simbench.compare import OPEN_LOOP_L2, OPEN_LOOP_PDMS, REACTIVE_PDMS, REPLAY_PDMS
+
+    names = (REACTIVE_PDMS, REPLAY_PDMS, OPEN_LOOP_PDMS, OPEN_LOOP_L2)
+    table = Table(title=f"PDMS in the three settings, mean over {comparison.scenes} shared scenes")
+    for column in ("agent", *names, "plan collision"):
+        table.add_column(column, justify="left" if column == "agent" else "right")
+    for agent in comparison.agents:
+        table.add_row(agent.agent, *(f"{agent.values[n]:.3f}" for n in names), f"{agent.plan_collision:.3f}")
+    console.print(table)
+    table = Table(title=f"Spearman rank correlation across {len(comparison.agents)} agents (95% bootstrap over scenes)")
+    for column in ("first", "second", "rho", "95% interval"):
+        table.add_column(column, justify="left" if column in ("first", "second") else "right")
+    for c in comparison.correlations:
+        interval = "-" if math.isnan(c.low) else f"[{c.low:+.2f}, {c.high:+.2f}]"
+        table.add_row(c.first, c.second, f"{c.rho:+.2f}", interval)
+    console.print(table)
+    if comparison.left_out:
+        console.print(f"left out (results missing in some setting): {', '.join(comparison.left_out)}")
+
+
 @app.command()
 def leaderboard(
     results: list[Path] = typer.Argument(..., help="One or more JSONL results files."),
@@ -178,12 +217,18 @@ def leaderboard(
     paired: tuple[str, str] | None = typer.Option(
         None, "--paired", help="Two agents A B: print the per-seed difference A - B of PDMS with its 95% interval."
     ),
+    compare_modes: bool = typer.Option(
+        False,
+        "--compare-modes",
+        help="Per agent, PDMS closed loop reactive / replay and open loop side by side, and their rank correlations.",
+    ),
 ) -> None:
-    """Aggregate results into one row per agent x scenario, plus a mean row per agent.
+    """Aggregate results into one row per agent x setting x scenario, plus a mean row per agent and setting.
 
     The CSV ends with 95% percentile-bootstrap intervals of PDMS and of the at-fault rate."""
     from rich.console import Console
 
+    from simbench.compare import compare_modes as compare
     from simbench.leaderboard import (
         build_leaderboard,
         paired_difference,
@@ -197,6 +242,7 @@ def leaderboard(
     try:
         records = read_results(results)
         differences = paired_difference(records, *paired) if paired else None
+        comparison = compare(records) if compare_modes else None
     except UserError as error:
         _fail(str(error))
     rows = build_leaderboard(records)
@@ -205,6 +251,8 @@ def leaderboard(
     _print_table(rows, console)
     if differences:
         _print_paired(differences, *paired, console)
+    if comparison:
+        _print_comparison(comparison, console)
     if csv:
         write_csv(rows, csv)
         typer.echo(f"wrote {csv}")

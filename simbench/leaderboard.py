@@ -1,4 +1,6 @@
-"""Leaderboard: aggregate JSONL episode records into one row per agent x scenario (plus a mean per agent)."""
+"""Leaderboard: aggregate JSONL episode records into one row per agent x setting x scenario (plus a mean per
+agent and setting). The setting (mode, traffic: simbench.modes) is part of every key, so the three ways of
+evaluating an agent never mix."""
 
 from __future__ import annotations
 
@@ -12,6 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from simbench.errors import UserError
+from simbench.modes import DEFAULT_SETTING, SETTINGS, setting_label, setting_of
+from simbench.runner import job_key
 from simbench.stats import mean_interval, stratified_interval
 
 COLUMNS = [
@@ -31,7 +35,9 @@ COLUMNS = [
 EXTRA_COLUMNS = ["tlc", "progress_m", "mean_speed", "latency_ms"]
 # NAVSIM v2's extended terms and the 95% bootstrap intervals, after the columns older files already had.
 INTERVAL_COLUMNS = ["ec", "lane_keeping", "epdms", "pdms_ci_low", "pdms_ci_high", "at_fault_ci_low", "at_fault_ci_high"]
-CSV_COLUMNS = COLUMNS + EXTRA_COLUMNS + INTERVAL_COLUMNS
+OPEN_LOOP_COLUMNS = ["l2_1s", "l2_2s", "l2_3s", "plan_collision"]  # empty in closed loop
+SETTING_COLUMNS = ["mode", "traffic"]
+CSV_COLUMNS = COLUMNS + EXTRA_COLUMNS + INTERVAL_COLUMNS + OPEN_LOOP_COLUMNS + SETTING_COLUMNS
 # Means over the episodes that ran (a failed episode has no sub-metrics; `failures` counts it).
 RAN_METRICS = [
     "nc",
@@ -45,6 +51,7 @@ RAN_METRICS = [
     "progress_m",
     "mean_speed",
     "latency_ms",
+    *OPEN_LOOP_COLUMNS,
 ]
 # Means over every episode, a failed one counting as 0.
 SCORES = ["pdms", "epdms"]
@@ -52,7 +59,7 @@ SCORES = ["pdms", "epdms"]
 
 def read_results(paths: Iterable[str | Path]) -> list[dict[str, Any]]:
     """Episode records from JSONL files; a truncated last line (an interrupted run) is dropped with a warning.
-    A later record for the same (agent, scenario, seed) replaces an earlier one."""
+    A later record for the same (agent, scenario, seed, mode, traffic) replaces an earlier one."""
     records: dict[tuple, dict[str, Any]] = {}
     for path in paths:
         path = Path(path)
@@ -71,7 +78,7 @@ def read_results(paths: Iterable[str | Path]) -> list[dict[str, Any]]:
                 raise UserError(f"{path}: line {number} is not valid JSON") from None
             if not all(key in record for key in ("agent", "scenario", "seed", "pdms")):
                 raise UserError(f"{path}: line {number} is not a simbench episode record")
-            records[(record["agent"], record["scenario"], record["seed"])] = record
+            records[job_key(record)] = record
     return list(records.values())
 
 
@@ -122,10 +129,12 @@ def _at_fault(records: list[dict[str, Any]]) -> list[float]:
     return [float(bool(r["at_fault_collision"])) for r in records if _ran(r)]
 
 
-def _row(agent: str, scenario: str, records: list[dict[str, Any]]) -> dict[str, Any]:
+def _row(agent: str, setting: tuple[str, str], scenario: str, records: list[dict[str, Any]]) -> dict[str, Any]:
     row: dict[str, Any] = {
         "agent": agent,
         "scenario": scenario,
+        "mode": setting[0],
+        "traffic": setting[1],
         "episodes": len(records),
         "failures": sum(1 for r in records if not _ran(r)),
     }
@@ -140,11 +149,14 @@ def _row(agent: str, scenario: str, records: list[dict[str, Any]]) -> dict[str, 
     return row
 
 
-def _mean_row(agent: str, groups: list[list[dict[str, Any]]], scenario_rows: list[dict[str, Any]]) -> dict[str, Any]:
+def _mean_row(groups: list[list[dict[str, Any]]], scenario_rows: list[dict[str, Any]]) -> dict[str, Any]:
     """The mean of the per-scenario rows, so that each scenario weighs the same, with stratified intervals."""
+    first = scenario_rows[0]
     mean: dict[str, Any] = {
-        "agent": agent,
+        "agent": first["agent"],
         "scenario": "mean",
+        "mode": first["mode"],
+        "traffic": first["traffic"],
         "episodes": sum(r["episodes"] for r in scenario_rows),
         "failures": sum(r["failures"] for r in scenario_rows),
     }
@@ -155,23 +167,45 @@ def _mean_row(agent: str, groups: list[list[dict[str, Any]]], scenario_rows: lis
     return mean
 
 
+def _setting_order(setting: tuple[str, str]) -> tuple[int, tuple[str, str]]:
+    return (SETTINGS.index(setting) if setting in SETTINGS else len(SETTINGS), setting)
+
+
 def build_leaderboard(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
+    """Rows per agent, setting (in SETTINGS order) and scenario, each agent and setting closed by its mean row."""
+    groups: dict[tuple[str, tuple[str, str], str], list[dict[str, Any]]] = defaultdict(list)
     for record in records:
-        groups[(record["agent"], record["scenario"])].append(record)
+        groups[(record["agent"], setting_of(record), record["scenario"])].append(record)
     rows = []
-    for agent in sorted({a for a, _ in groups}):
-        keys = [(a, s) for a, s in sorted(groups) if a == agent]
-        scenario_rows = [_row(agent, s, groups[(a, s)]) for a, s in keys]
+    for agent, setting in sorted({(a, t) for a, t, _ in groups}, key=lambda k: (k[0], _setting_order(k[1]))):
+        keys = sorted(key for key in groups if key[:2] == (agent, setting))
+        scenario_rows = [_row(*key, groups[key]) for key in keys]
         rows.extend(scenario_rows)
         if len(scenario_rows) > 1:
-            rows.append(_mean_row(agent, [groups[key] for key in keys], scenario_rows))
+            rows.append(_mean_row([groups[key] for key in keys], scenario_rows))
     return rows
+
+
+def shown_columns(rows: list[dict[str, Any]]) -> list[str]:
+    """The table columns; mode and traffic after the scenario as soon as a row is not closed loop reactive."""
+    if all((row["mode"], row["traffic"]) == DEFAULT_SETTING for row in rows):
+        return COLUMNS
+    return COLUMNS[:2] + SETTING_COLUMNS + COLUMNS[2:]
+
+
+def agent_label(agent: str, setting: tuple[str, str]) -> str:
+    """The agent's name, with the setting unless it is the default: 'idm', 'idm [open-loop]'."""
+    return agent if setting == DEFAULT_SETTING else f"{agent} [{setting_label(*setting)}]"
 
 
 def paired_difference(records: list[dict[str, Any]], first: str, second: str, key: str = "pdms") -> list[dict]:
     """Per scenario, and over scenarios, the mean of first - second on the seeds both agents ran, with its
-    95% bootstrap interval: pairing by seed removes the seeds' own difficulty from the comparison."""
+    95% bootstrap interval: pairing by seed removes the seeds' own difficulty from the comparison. Both
+    agents' records must be of one setting."""
+    settings = {setting_of(r) for r in records if r["agent"] in (first, second)}
+    if len(settings) > 1:
+        names = ", ".join(setting_label(*s) for s in sorted(settings, key=_setting_order))
+        raise UserError(f"--paired compares within one setting, and the files hold several ({names})")
     by_agent: dict[str, dict[str, dict[int, float]]] = {first: defaultdict(dict), second: defaultdict(dict)}
     for record in records:
         if record["agent"] in by_agent:
@@ -218,7 +252,7 @@ def write_csv(rows: list[dict[str, Any]], path: str | Path) -> None:
 
 def write_markdown(rows: list[dict[str, Any]], path: str | Path) -> None:
     """The leaderboard columns (plus TLC) as a Markdown table, for READMEs and papers."""
-    columns = COLUMNS + ["tlc"]
+    columns = shown_columns(rows) + ["tlc"]
     lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     for row in rows:
         lines.append("| " + " | ".join(_cell(row[c], 3) or "-" for c in columns) + " |")
@@ -230,7 +264,7 @@ def write_summary(rows: list[dict[str, Any]], path: str | Path) -> None:
     scenarios = sorted({r["scenario"] for r in rows} - {"mean"})
     by_agent: dict[str, dict[str, dict[str, Any]]] = defaultdict(dict)
     for row in rows:
-        by_agent[row["agent"]][row["scenario"]] = row
+        by_agent[agent_label(row["agent"], (row["mode"], row["traffic"]))][row["scenario"]] = row
     lines = ["| agent | mean PDMS [95% CI] | at fault | " + " | ".join(scenarios) + " |"]
     lines.append("|---|---|---|" + "---|" * len(scenarios))
     # An agent's headline is its mean row, or its only scenario's row.

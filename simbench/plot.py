@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 
 from simbench.errors import make_folder
-from simbench.leaderboard import build_leaderboard
+from simbench.leaderboard import agent_label, build_leaderboard
+from simbench.modes import setting_of
 from simbench.stats import mean_interval
 
 SUB_METRICS = (("NC", "nc"), ("DAC", "dac"), ("TTC", "ttc"), ("C", "comfort"), ("EP", "ep"), ("TLC", "tlc"))
@@ -29,7 +30,7 @@ def plot_leaderboard(records: list[dict[str, Any]], path: str | Path) -> None:
 
     cells: dict[tuple[str, str], list[float]] = defaultdict(list)
     for record in records:
-        cells[(record["agent"], record["scenario"])].append(float(record["pdms"]))
+        cells[(agent_label(record["agent"], setting_of(record)), record["scenario"])].append(float(record["pdms"]))
     agents = sorted({a for a, _ in cells})
     scenarios = sorted({s for _, s in cells})
     counts = [len(v) for v in cells.values()]
@@ -56,7 +57,7 @@ def plot_leaderboard(records: list[dict[str, Any]], path: str | Path) -> None:
     left.grid(axis="y", alpha=0.3)
 
     # An agent's last leaderboard row is its mean over scenarios (or its only scenario).
-    summary = {row["agent"]: row for row in build_leaderboard(records)}
+    summary = {agent_label(row["agent"], (row["mode"], row["traffic"])): row for row in build_leaderboard(records)}
     for i, agent in enumerate(agents):
         row = summary[agent]
         xs = np.arange(len(SUB_METRICS)) + (i - (len(agents) - 1) / 2) * width
@@ -75,8 +76,7 @@ def plot_leaderboard(records: list[dict[str, Any]], path: str | Path) -> None:
 
     spread = f"{min(counts)}" if min(counts) == max(counts) else f"{min(counts)}-{max(counts)}"
     fig.suptitle(
-        f"simbench leaderboard: {len(records)} closed-loop episodes, {spread} per agent x scenario "
-        "(failed episodes count as 0)",
+        f"simbench leaderboard: {len(records)} episodes, {spread} per agent x scenario (failed episodes count as 0)",
         fontsize=11,
     )
     handles = [Patch(color=colours[i], label=agent) for i, agent in enumerate(agents)]

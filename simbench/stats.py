@@ -1,4 +1,4 @@
-"""95% percentile-bootstrap intervals for leaderboard means (scipy.stats.bootstrap).
+"""95% percentile-bootstrap intervals for leaderboard means and rank correlations (scipy.stats.bootstrap).
 
 The percentile method, unlike a normal approximation, keeps an interval of 0 / 1 outcomes inside [0, 1].
 The resampling seed is fixed, so a leaderboard is reproducible from its results file.
@@ -6,10 +6,11 @@ The resampling seed is fixed, so a leaderboard is reproducible from its results 
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.stats import bootstrap
+from scipy.stats import bootstrap, spearmanr
 
 LEVEL = 0.95
 RESAMPLES = 2000
@@ -45,3 +46,34 @@ def stratified_interval(groups: Sequence[Sequence[float]]) -> tuple[float, float
         rng=np.random.default_rng(SEED),
     )
     return float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+def rank_correlation(first: np.ndarray, second: np.ndarray) -> tuple[float, float, float]:
+    """Spearman's rho across the rows (agents) between the row means of two [agents, scenes] arrays (NaN: no
+    value), with its 95% percentile-bootstrap interval from resampling the scenes, the same scenes for every
+    row of both: how much the correlation owes to the sample of scenes. (rho, low, high); NaN where a
+    mean is constant across the agents, since ranks are then undefined."""
+    first, second = np.asarray(first, dtype=float), np.asarray(second, dtype=float)
+    agents = len(first)
+
+    def rho(*rows: np.ndarray) -> float:
+        means = np.nanmean(np.stack(rows), axis=1)  # a row of NaN only: NaN, and so is rho
+        return float(spearmanr(means[:agents], means[agents:]).statistic)
+
+    rows = (*first, *second)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a resample with a constant mean: NaN, and so the interval is NaN
+        point = rho(*rows)
+        if not np.isfinite(point) or first.shape[1] < 2:
+            return point, float("nan"), float("nan")
+        result = bootstrap(
+            rows,
+            rho,
+            paired=True,
+            vectorized=False,
+            confidence_level=LEVEL,
+            n_resamples=RESAMPLES,
+            method="percentile",
+            rng=np.random.default_rng(SEED),
+        )
+    return point, float(result.confidence_interval.low), float(result.confidence_interval.high)

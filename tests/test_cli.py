@@ -109,3 +109,36 @@ def test_help_is_fast():
     started = time.perf_counter()
     assert simbench("--help").returncode == 0
     assert time.perf_counter() - started < 10  # generous here; benchmarks/ measures the real number
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--mode", "sideways"], "unknown mode 'sideways'"),
+        (["--traffic", "frozen"], "unknown traffic 'frozen'"),
+        (["--mode", "open-loop", "--traffic", "reactive"], "goes with --traffic replay only"),
+        (["--agent", "ppo", "--mode", "open-loop"], "returns controls, not plans"),
+    ],
+)
+def test_a_setting_mistake_exits_2(args, message):
+    result = simbench("run", "--agent", "idm", "--scenario", "merge", *args)
+    assert result.returncode == 2 and message in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_resume_never_counts_another_setting_as_done(tmp_path):
+    import json
+    import os
+
+    env = dict(os.environ, SIMBENCH_CACHE=str(tmp_path / "cache"))
+    out = tmp_path / "results.jsonl"
+    run = ["run", "--agent", "constant-velocity", "--scenario", "tests/data/merge-short.yaml", "--episodes", "1"]
+    run += ["--executor", "serial", "--out", str(out)]
+    assert simbench(*run, env=env).returncode == 0
+    result = simbench(*run, "--traffic", "replay", "--resume", env=env)
+    assert result.returncode == 0, result.stderr
+    assert "skipping 0 episodes" in result.stderr and "replay" in result.stderr  # the summary shows the setting
+    records = [json.loads(line) for line in out.read_text().splitlines()]
+    assert [(r["seed"], r["traffic"]) for r in records] == [(0, "reactive"), (0, "replay")]
+    result = simbench(*run, "--traffic", "replay", "--resume", env=env)
+    assert "skipping 1 episodes" in result.stderr and len(out.read_text().splitlines()) == 2
