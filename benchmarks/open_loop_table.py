@@ -1,82 +1,45 @@
-"""The README's open-loop table: every shipped teacher / ego-mlp weights file on the validation split of
-data/v2 (the expert's own episodes, seeds 36-39 of each scenario), the paper's nuScenes-style metrics.
+"""Open-loop table of the learned planners: the general open-loop mode (`simbench run --mode open-loop`) on
+evaluation seeds, i.e. each agent moved along the reference planner's logged episodes, every plan compared with
+the expert's plan (L2 at 1 / 2 / 3 s, collision with the logged future boxes) and scored as NAVSIM scores one.
 
-Usage: python benchmarks/open_loop_table.py [--data data/v2]
+Usage: python benchmarks/open_loop_table.py [--agent teacher --agent ego-mlp] [--scenario merge] [--episodes 20]
 """
 
 from __future__ import annotations
 
 import argparse
 
-import torch
+from simbench.executors import iter_results
+from simbench.leaderboard import build_leaderboard
+from simbench.modes import OPEN_LOOP, REPLAY
+from simbench.runner import Job
 
-from agents.distilldrive.agent import WEIGHTS, load_model
-from agents.distilldrive.data import FrameDataset, split_roots
-from agents.distilldrive.model import STATUS_SCALE
-from agents.distilldrive.train import open_loop_metrics, select_modes
-
-TEACHERS = (
-    "teacher",
-    "teacher-dagger15",
-    "teacher-dagger14",
-    "teacher-dagger13",
-    "teacher-dagger12",
-    "teacher-dagger11",
-    "teacher-dagger10",
-    "teacher-dagger9",
-    "teacher-dagger8",
-    "teacher-dagger7",
-    "teacher-dagger6",
-    "teacher-dagger5",
-    "teacher-dagger4",
-    "teacher-dagger3",
-    "teacher-dagger2",
-    "teacher-dagger1",
-    "teacher-bc",
-    "teacher-no-rl",
-    "teacher-focal",
-    "teacher-no-recovery",
-)
-
-COLUMNS = (
-    "weights",
-    "train frames",
-    "train time (s)",
-    "L2 1 s (m)",
-    "L2 2 s (m)",
-    "L2 3 s (m)",
-    "collision",
-    "brake recall",
-)
-
-
-def chosen_plan(name: str, batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, dict]:
-    model, metadata = load_model(WEIGHTS / f"{name}.safetensors")
-    if metadata["kind"] == "ego-mlp":
-        return model(batch["status"] / STATUS_SCALE, batch["command"]), metadata
-    out = model(batch)
-    chosen = select_modes(out["logits"], batch["command"])
-    return out["trajectories"][torch.arange(len(chosen)), chosen], metadata
+AGENTS = ("teacher", "teacher-bc", "teacher-no-rl", "teacher-focal", "teacher-no-recovery", "ego-mlp")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--data", default="data/v2")
+    parser.add_argument("--agent", action="append", help=f"repeatable; default: {', '.join(AGENTS)}")
+    parser.add_argument("--scenario", action="append", help="repeatable; default: merge")
+    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=1000)
+    parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
-    torch.set_num_threads(1)
-    _, val = split_roots(args.data, 0.1)
-    batch = FrameDataset(val).tensors
-    print(f"{args.data} validation split: {len(batch['command'])} frames, {len(val)} episodes")
-    print("| " + " | ".join(COLUMNS) + " |")
-    print("|" + "---|" * len(COLUMNS))
-    for name in (*TEACHERS, "ego-mlp"):
-        with torch.no_grad():
-            plan, metadata = chosen_plan(name, batch)
-        m = open_loop_metrics(plan, batch)
+    agents, scenarios = args.agent or AGENTS, args.scenario or ["merge"]
+    seeds = range(args.seed, args.seed + args.episodes)
+    jobs = [Job(a, s, seed, OPEN_LOOP, REPLAY) for a in agents for s in scenarios for seed in seeds]
+    headline = {row["agent"]: row for row in build_leaderboard(list(iter_results(jobs, args.workers)))}  # mean last
+    print(f"open loop on {', '.join(scenarios)}, seeds {seeds.start}-{seeds.stop - 1}")
+    print("| agent | L2 1 s (m) | L2 2 s (m) | L2 3 s (m) | collision | open-loop PDMS |")
+    print("|---|---|---|---|---|---|")
+    for agent in agents:
+        row = headline[agent]
+        if row["l2_1s"] is None:  # every episode failed
+            print(f"| `{agent}` | - | - | - | - | {row['pdms']:.3f} |")
+            continue
         print(
-            f"| `{name}` | {metadata['train_frames']} | {metadata['train_time_s']:.0f} | {m['l2_1s']:.2f} "
-            f"| {m['l2_2s']:.2f} | {m['l2_3s']:.2f} | {100 * m['collision_rate']:.1f}% "
-            f"| {100 * m['brake_recall']:.0f}% |"
+            f"| `{agent}` | {row['l2_1s']:.2f} | {row['l2_2s']:.2f} | {row['l2_3s']:.2f} "
+            f"| {100 * row['plan_collision']:.1f}% | {row['pdms']:.3f} |"
         )
 
 
