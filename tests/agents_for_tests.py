@@ -12,6 +12,7 @@ import numpy as np
 from agents.planning import straight_plan
 from simbench.agent import Agent, AgentInput
 from simbench.control import Control, Plan
+from simbench.observe.bev import CHANNELS
 from simbench.observe.structured import STATUS_SPEED
 
 
@@ -56,7 +57,7 @@ class DuckTypedAgent:
 
     def act(self, observation: AgentInput) -> Plan:
         assert observation.world is None, "undeclared privileged input leaked"
-        assert observation.bev.shape == (9, 128, 128) and observation.bev.dtype == np.uint8
+        assert observation.bev.shape == (len(CHANNELS), 128, 128) and observation.bev.dtype == np.uint8
         assert observation.structured.agents.shape == (32, 4, 9)
         return _straight(observation)
 
