@@ -10,6 +10,7 @@ import torch
 from torch.utils.data import Dataset
 
 from simbench.errors import UserError
+from simbench.observe.bev import CHANNELS, GREY_CHANNELS
 
 TEACHER_KEYS = (
     "agents",
@@ -125,13 +126,16 @@ STUDENT_KEYS = (
     "agent_future_valid",
 )
 TEACHER_INPUTS = ("agents", "agent_mask", "lanes", "lane_mask", "lane_types", "ego_history")
+GREY = [CHANNELS.index(name) for name in GREY_CHANNELS]  # raster channels kept as bytes
+BINARY = [i for i in range(len(CHANNELS)) if i not in GREY]  # raster channels bit-packed
 
 
 class StudentFrames:
     """The student's frames of many shards, compact in memory: the raster's binary channels bit-packed (eight
     pixels a byte), its two grey channels as bytes, the agents' current step only, and the frozen teacher's
     outputs on the same frames (computed once per shard from its stored structured inputs, half precision)
-    in place of the structured inputs themselves. A 96 x 96 frame takes ~38 KB instead of ~125 KB."""
+    in place of the structured inputs themselves. A 96 x 96 frame takes about 52 KB
+    (measured) instead of about 125 KB."""
 
     def __init__(self, teacher: torch.nn.Module | None) -> None:
         self.teacher = teacher
@@ -140,10 +144,6 @@ class StudentFrames:
 
     def add(self, paths: list[Path]) -> None:
         """Load the shards not loaded yet."""
-        from simbench.observe.bev import CHANNELS, GREY_CHANNELS
-
-        grey = [CHANNELS.index(name) for name in GREY_CHANNELS]
-        binary = [i for i in range(len(CHANNELS)) if i not in grey]
         for path in paths:
             if path in self.shards:
                 continue
@@ -154,8 +154,8 @@ class StudentFrames:
                     self.bev_shape = bev.shape[1:]
                 if bev.shape[1:] != self.bev_shape or bev.shape[1] != len(CHANNELS):
                     raise UserError(f"{path}: raster of shape {bev.shape[1:]}, the other shards' is {self.bev_shape}")
-                frames["bev_bits"] = np.packbits(bev[:, binary] > 0, axis=1)
-                frames["bev_grey"] = bev[:, grey]
+                frames["bev_bits"] = np.packbits(bev[:, BINARY] > 0, axis=1)
+                frames["bev_grey"] = bev[:, GREY]
                 frames["agents_now"] = shard["agents"][:, :, -1:]
                 if self.teacher is not None:
                     frames |= self._teacher_outputs({key: shard[key] for key in TEACHER_INPUTS})
@@ -179,19 +179,15 @@ class StudentFrames:
 
     def batches(self, frames: dict[str, np.ndarray], batch_size: int, generator: torch.Generator | None):
         """Batches of tensors, shuffled with generator (None: in order), the raster unpacked to uint8."""
-        from simbench.observe.bev import CHANNELS, GREY_CHANNELS
-
         n = len(frames["command"])
         order = torch.randperm(n, generator=generator).numpy() if generator is not None else np.arange(n)
-        grey = [CHANNELS.index(name) for name in GREY_CHANNELS]
-        binary = [i for i in range(len(CHANNELS)) if i not in grey]
         channels, height, width = self.bev_shape
         for start in range(0, n, batch_size):
             rows = np.sort(order[start : start + batch_size])
             bev = np.empty((len(rows), channels, height, width), np.uint8)
-            bits = np.unpackbits(frames["bev_bits"][rows], axis=1, count=len(binary))
-            bev[:, binary] = bits * np.uint8(255)
-            bev[:, grey] = frames["bev_grey"][rows]
+            bits = np.unpackbits(frames["bev_bits"][rows], axis=1, count=len(BINARY))
+            bev[:, BINARY] = bits * np.uint8(255)
+            bev[:, GREY] = frames["bev_grey"][rows]
             batch = {key: torch.from_numpy(value[rows]) for key, value in frames.items() if not key.startswith("bev")}
             batch["agents"] = batch.pop("agents_now")
             batch["bev"] = torch.from_numpy(bev)

@@ -48,6 +48,9 @@ def _decode_heading(code: np.ndarray) -> np.ndarray:
     return (code.astype(np.float64) - 1) / 254 * 2 * np.pi - np.pi
 
 
+_CODED_HEADINGS = _decode_heading(np.arange(1, 256))  # the north-up heading of each map code 1..255
+
+
 @dataclass(frozen=True)
 class BevConfig:
     size: int = 128  # pixels, square
@@ -162,7 +165,7 @@ class BevRenderer:
             raster[CHANNELS.index(name)] = crop[..., layer]
         # The map stores north-up headings; turn them into the ego's frame with one 256-entry lookup table.
         lut = np.zeros(256, np.uint8)
-        lut[1:] = heading_code(_decode_heading(np.arange(1, 256)) - ego.heading)
+        lut[1:] = heading_code(_CODED_HEADINGS - ego.heading)
         direction = CHANNELS.index("lane_direction")
         raster[direction] = lut[raster[direction]]
 
