@@ -18,6 +18,7 @@ from typing import Literal
 import torch
 from pydantic import NonNegativeInt, PositiveFloat, PositiveInt, model_validator
 from pydantic.dataclasses import dataclass as pydantic_dataclass
+from rich.progress import Progress
 
 from agents.distilldrive.agent import load_model, load_weights
 from agents.distilldrive.data import StudentFrames, shard_paths, split
@@ -290,12 +291,21 @@ def train_student(config_path: Path, out: Path | None = None) -> None:
     # The shipped file: the student and the Q networks (a later fine-tune continues them); the adapter is
     # used only in training and left out.
     state = {k: v for k, v in trainer.state().items() if not k.startswith("adapter.")}
-    summary = {"train_frames": sum(float(row["train_frames"]) for row in rows[-1:]), "schedule_s": total_s}
+    summary = {"train_frames": float(rows[-1]["train_frames"]), "schedule_s": total_s}  # the last round's
     save_state(state, Path(recipe.output), metadata | summary)
     print(f"wrote {recipe.output}: {len(recipe.rounds)} rounds in {total_s / 60:.1f} min; log {log_path}")
 
 
-def collect_round(recipe, spec, data_dir, driver, bev, environment, progress) -> None:
+def collect_round(
+    recipe: StudentRecipe,
+    spec: CollectionRound,
+    data_dir: Path,
+    driver: str | None,
+    bev: BevConfig,
+    environment: dict[str, str],
+    progress: Progress,
+) -> None:
+    """Collect one round's episodes into data_dir (existing shards are kept: an interrupted round resumes)."""
     jobs = len(recipe.scenarios) * spec.episodes
     task = progress.add_task(f"  collecting ({driver or recipe.expert} drives)", total=jobs, status="")
     collect(
