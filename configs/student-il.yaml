@@ -21,6 +21,7 @@ bev:                          # the raster the student sees (stored with its wei
   ego_offset: 0.27            # the ego sits this share of the height below the centre: 55.4 m ahead, 16.6 m behind
 model:
   agent_queries: 16
+  ego_memory: status          # past poses dead-reckoned from the status (speed, accel, yaw rate): see student.py
   generative: false
   zeta: 0.5
 loss:

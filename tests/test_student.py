@@ -22,7 +22,7 @@ from agents.distilldrive.distill import (
 )
 from agents.distilldrive.losses import LossConfig, speed_ranges
 from agents.distilldrive.model import TeacherConfig
-from agents.distilldrive.student import GenerativeModule, Student, StudentConfig, gaussian_kl
+from agents.distilldrive.student import GenerativeModule, Student, StudentConfig, gaussian_kl, status_memory
 from simbench.observe.bev import CHANNELS
 
 torch.set_num_threads(1)
@@ -113,6 +113,29 @@ def bev_batch(batch: int = 3) -> dict[str, torch.Tensor]:
     status[:, 6] = 10.0
     bev = (torch.rand(batch, len(CHANNELS), 96, 96, generator=g) > 0.9).to(torch.uint8) * 255
     return {"bev": bev, "status": status, "command": torch.tensor([0, 1, 2])[:batch]}
+
+
+def test_status_memory_dead_reckons_a_constant_turn():
+    """Driving the memory's past poses forward at the status's speed and yaw rate must reach the ego."""
+    status = torch.zeros(3, 10)
+    status[:, 0] = torch.tensor([1.0, 0.0, 0.0])  # acceleration m/s^2
+    status[:, 5] = torch.tensor([0.0, 0.25, -0.25])  # yaw rate rad/s
+    status[:, 6] = 10.0  # speed m/s
+    memory = status_memory(status)
+    assert memory.shape == (3, 4, 6) and bool((memory[..., 5] == 1).all())
+    assert torch.allclose(memory[:, -1, :4], torch.tensor([0.0, 0.0, 1.0, 0.0]).expand(3, 4))
+    assert torch.allclose(memory[0, :, 0], torch.tensor([-15.0, -10.0, -5.0, 0.0]))  # straight, 10 m/s
+    assert torch.allclose(memory[0, :, 4], torch.tensor([8.5, 9.0, 9.5, 10.0]))  # speeds back from the accel
+    for b, yaw_rate in ((1, 0.25), (2, -0.25)):
+        x, y, cos, sin = memory[b, 0, :4].double()
+        assert torch.isclose(torch.atan2(sin, cos), torch.tensor(-1.5 * yaw_rate, dtype=torch.float64), atol=1e-6)
+        # forward Euler integration from the oldest pose over 1.5 s lands on the ego at the origin
+        heading, dt = float(torch.atan2(sin, cos)), 1e-4
+        for _ in range(15000):
+            x, y = x + 10.0 * dt * np.cos(heading), y + 10.0 * dt * np.sin(heading)
+            heading += yaw_rate * dt
+        assert abs(float(x)) < 1e-2 and abs(float(y)) < 1e-2
+    assert float(memory[1, 0, 1]) > 0 > float(memory[2, 0, 1])  # a left turn came from the left of the arc
 
 
 def test_student_shapes_and_deterministic_inference():

@@ -5,13 +5,15 @@ BEV uint8 [B, C, H, W] -> CNN -> tokens [B, (H/8)(W/8), D] with a learned positi
 stored agent boxes and futures) -> the teacher's PlanningHead class with the agent queries in the agents'
 place and the BEV tokens in the lanes' place -> mode logits [B, 18], trajectories [B, 18, 8, 3], status.
 
-The student's own motion reaches it as the current frame of the ego memory (its speed), never its past
-poses: it sees the raster, the command and its status, nothing the simulator knows privately.
+The student's own motion reaches it through the ego memory, built from its 10-d status alone (never its
+recorded past poses): it sees the raster, the command and its status, nothing the simulator knows privately.
 """
 
 from __future__ import annotations
 
 import torch
+from typing import Literal
+
 from pydantic import ConfigDict, Field, PositiveInt
 from pydantic.dataclasses import dataclass
 from torch import nn
@@ -19,10 +21,11 @@ from torch import nn
 from agents.distilldrive.model import EGO_SCALE, PlanningHead, TeacherConfig, mlp
 from simbench.control import PLAN_STEPS
 from simbench.observe.bev import CHANNELS
-from simbench.observe.structured import EGO_HISTORY_FEATURES, STATUS_SPEED
+from simbench.observe.structured import EGO_HISTORY_FEATURES, STATUS_ACCEL, STATUS_SPEED, STATUS_YAW_RATE
 
 DETECTION_FEATURES = 6  # x / 50, y / 50, cos, sin, length / 5, width / 5 (the teacher's agent scales)
 HISTORY = 4  # ego memory frames, as the teacher's
+HISTORY_STRIDE_S = 0.5  # their spacing, as the teacher's
 
 
 @dataclass(frozen=True, config=ConfigDict(extra="forbid"))
@@ -36,6 +39,10 @@ class StudentConfig:
     agent_layers: PositiveInt = 2
     generative: bool = True  # the Gaussian generative module (off: the paper's "none" row)
     zeta: float = Field(0.5, ge=0.0)  # scale of the future branch's noise in training
+    # The ego memory: "speed" holds only the current frame (the speed); "status" adds the past frames
+    # dead-reckoned from the status's speed, acceleration and yaw rate, so the planner sees how it turns.
+    # The default is "speed" because weights files written before this field existed were trained so.
+    ego_memory: Literal["speed", "status"] = "speed"
 
 
 class BevEncoder(nn.Module):
@@ -110,6 +117,27 @@ def current_frame_memory(status: torch.Tensor) -> torch.Tensor:
     return memory
 
 
+def status_memory(status: torch.Tensor) -> torch.Tensor:
+    """[B, 10] status -> the ego memory [B, 4, 6] in the teacher's format, every frame valid: the past poses
+    dead-reckoned backwards at the current speed and yaw rate (a constant turn, in the current ego frame),
+    the past speeds from the current acceleration. The yaw rate is what damps a lateral oscillation, and
+    the raster's ego boxes, 0.5 s apart at 0.75 m per pixel, are too coarse to show it."""
+    speed, yaw_rate = status[:, STATUS_SPEED, None], status[:, STATUS_YAW_RATE, None]
+    t = -HISTORY_STRIDE_S * torch.arange(HISTORY - 1, -1, -1, dtype=status.dtype)  # [-1.5, -1, -0.5, 0] s
+    heading = yaw_rate * t
+    # arc of a constant turn: x = v sin(w t) / w, y = v (1 - cos(w t)) / w, with the straight line as w -> 0
+    small = yaw_rate.abs() < 1e-4
+    safe = torch.where(small, torch.ones_like(yaw_rate), yaw_rate)
+    x = torch.where(small, speed * t, speed * torch.sin(heading) / safe)
+    y = torch.where(small, 0.5 * speed * yaw_rate * t**2, speed * (1 - torch.cos(heading)) / safe)
+    past_speed = (speed + status[:, STATUS_ACCEL, None] * t).clamp(min=0.0)
+    valid = torch.ones_like(x)
+    return torch.stack([x, y, torch.cos(heading), torch.sin(heading), past_speed, valid], -1)
+
+
+EGO_MEMORY = {"speed": current_frame_memory, "status": status_memory}
+
+
 class Student(nn.Module):
     def __init__(self, cfg: StudentConfig, anchors: torch.Tensor, bev_size: int) -> None:
         super().__init__()
@@ -163,7 +191,7 @@ class Student(nn.Module):
                 kls.extend(k for k in (kl, ego_kl) if k is not None)
                 return refined
 
-        memory = current_frame_memory(status) * EGO_SCALE
+        memory = EGO_MEMORY[self.cfg.ego_memory](status) * EGO_SCALE
         token_pad = torch.zeros(b, tokens.shape[1], dtype=torch.bool)
         agent_pad = torch.zeros(b, instances.shape[1], dtype=torch.bool)
         out = perception | self.planner(memory, instances, agent_pad, tokens, token_pad, refine=refine)

@@ -22,7 +22,9 @@ from simbench.world import STOP_SIGNALS, World
 AGENT_FEATURES = 9
 LANE_FEATURES = 8
 STATUS_DIM = 10
-STATUS_SPEED = 6  # index of the forward speed (m/s) in the ego status
+STATUS_ACCEL = 0  # index of the forward acceleration (m/s^2) in the ego status
+STATUS_YAW_RATE = 5  # index of the yaw rate (rad/s, counter-clockwise positive)
+STATUS_SPEED = 6  # index of the forward speed (m/s)
 EGO_HISTORY_FEATURES = 6
 
 

@@ -1,0 +1,60 @@
+"""The planners' shared lane choice (agents/planning.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents.planning import current_lane
+from simbench.world import Agents, Command, EgoState, LaneMap, LaneType, Route, World
+
+
+def two_way_road() -> LaneMap:
+    """Lane 0 runs east along y = 0, lane 1 west along y = 3.5 (the oncoming lane)."""
+    east = np.stack([np.linspace(0.0, 200.0, 41), np.zeros(41)], -1)
+    west = np.stack([np.linspace(200.0, 0.0, 41), np.full(41, 3.5)], -1)
+    return LaneMap(
+        ids=("east", "west"),
+        centerlines=(east, west),
+        widths=np.array([3.5, 3.5]),
+        types=np.array([LaneType.ROAD, LaneType.ROAD]),
+        speed_limits=np.array([20.0, 20.0]),
+        successors=((), ()),
+    )
+
+
+def world_at(y: float, heading: float) -> World:
+    lanes = two_way_road()
+    ego = EgoState(x=100.0, y=y, heading=heading, speed=10.0)
+    route = Route.from_lanes(lanes, (0,), Command.STRAIGHT)
+    return World(0.0, 0, ego, Agents.empty(), lanes, route, np.zeros(2, np.int8))
+
+
+@pytest.mark.parametrize(
+    ("y", "heading", "expected"),
+    [
+        (0.0, 0.0, 0),  # in its own lane
+        (3.5, np.pi, 1),  # driving the west lane the right way
+        (3.5, 0.0, 0),  # drifted into the oncoming lane: its own direction's lane, not a U-turn
+        (3.5, 0.3, 0),
+        (20.0, 0.0, 0),  # off the road: the nearest lane that runs its way
+    ],
+)
+def test_current_lane_never_picks_a_lane_against_the_heading(y: float, heading: float, expected: int) -> None:
+    assert current_lane(world_at(y, heading)) == expected
+
+
+def test_current_lane_falls_back_when_every_lane_runs_against_the_ego() -> None:
+    lanes = two_way_road()
+    west_only = LaneMap(
+        ids=("west",),
+        centerlines=(lanes.centerlines[1],),
+        widths=lanes.widths[1:],
+        types=lanes.types[1:],
+        speed_limits=lanes.speed_limits[1:],
+        successors=((),),
+    )
+    ego = EgoState(x=100.0, y=3.5, heading=0.0, speed=10.0)
+    route = Route.from_lanes(west_only, (0,), Command.STRAIGHT)
+    world = World(0.0, 0, ego, Agents.empty(), west_only, route, np.zeros(1, np.int8))
+    assert current_lane(world) == 0
