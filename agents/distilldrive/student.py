@@ -11,9 +11,9 @@ recorded past poses): it sees the raster, the command and its status, nothing th
 
 from __future__ import annotations
 
-import torch
 from typing import Literal
 
+import torch
 from pydantic import ConfigDict, Field, PositiveInt
 from pydantic.dataclasses import dataclass
 from torch import nn
