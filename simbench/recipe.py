@@ -3,6 +3,9 @@
 A recipe with a typo'd key, a wrong type or an out-of-range value must stop with the file and the field, not
 train silently with a default. Validation runs in pydantic's strict JSON mode: no coercion ("10" is not 10,
 `true` is not 1), while YAML lists still fill tuples and mappings fill nested sections.
+
+A recipe may start from another with ``extends: other.yaml`` (relative to its own folder) and give only what
+differs: a second training seed or an ablation is a few lines, never a copy that can drift from its base.
 """
 
 from __future__ import annotations
@@ -29,7 +32,35 @@ class Recipe(BaseModel):
 
 def load_config(model: type[M], path: str | Path) -> M:
     """The YAML file at path validated as model; a UserError names the file and every bad field."""
-    return validate_config(model, load_yaml(path), str(path))
+    return validate_config(model, read_recipe(path), str(path))
+
+
+def read_recipe(path: str | Path, _seen: tuple[Path, ...] = ()) -> Any:
+    """The parsed recipe with its ``extends:`` chain resolved: the file's mappings merged key by key over its
+    base's (nested sections too); any other value, lists included, replaces the base's."""
+    path = Path(path)
+    data = load_yaml(path)
+    if not isinstance(data, dict) or "extends" not in data:
+        return data
+    base_name = data.pop("extends")
+    if not isinstance(base_name, str):
+        raise UserError(f"{path}: field 'extends': expected the file name of a base recipe, got {base_name!r}")
+    base_path = (path.parent / base_name).resolve()
+    if base_path in _seen or base_path == path.resolve():
+        raise UserError(f"{path}: field 'extends': {base_name} extends itself (a cycle)")
+    if not base_path.exists():
+        raise UserError(f"{path}: field 'extends': no such file {base_path}")
+    base = read_recipe(base_path, (*_seen, path.resolve()))
+    if not isinstance(base, dict):
+        raise UserError(f"{base_path}: expected a mapping of fields (extended by {path})")
+    return _merge(base, data)
+
+
+def _merge(base: dict, override: dict) -> dict:
+    merged = dict(base)
+    for key, value in override.items():
+        merged[key] = _merge(base[key], value) if isinstance(value, dict) and isinstance(base.get(key), dict) else value
+    return merged
 
 
 def validate_config(model: type[M], data: Any, source: str) -> M:

@@ -10,7 +10,8 @@ import yaml
 from typer.testing import CliRunner
 
 from simbench.cli import app
-from simbench.recipe import load_config
+from simbench.errors import UserError
+from simbench.recipe import load_config, read_recipe
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -33,7 +34,35 @@ def recipe_of(trainer: str) -> type:
 @pytest.mark.parametrize("config", sorted(CONFIGS.glob("*.yaml")), ids=lambda p: p.stem)
 def test_every_shipped_recipe_loads(config):
     recipe = load_config(recipe_of(trainer_of(config)), config)
-    assert recipe.model_dump(exclude_unset=True).keys() == yaml.safe_load(config.read_text()).keys()
+    assert recipe.model_dump(exclude_unset=True).keys() == read_recipe(config).keys()
+
+
+def test_a_recipe_extends_its_base_key_by_key(tmp_path):
+    (tmp_path / "base.yaml").write_text("seed: 0\nmodel: {dim: 64, layers: 2}\nrounds: [1, 2, 3]\n")
+    (tmp_path / "seed1.yaml").write_text("extends: base.yaml\nseed: 1\nmodel: {layers: 4}\nrounds: [9]\n")
+    (tmp_path / "deeper.yaml").write_text("extends: seed1.yaml\nmodel: {dim: 32}\n")
+    assert read_recipe(tmp_path / "seed1.yaml") == {"seed": 1, "model": {"dim": 64, "layers": 4}, "rounds": [9]}
+    assert read_recipe(tmp_path / "deeper.yaml") == {"seed": 1, "model": {"dim": 32, "layers": 4}, "rounds": [9]}
+
+
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("extends: a.yaml\n", "a cycle"),
+        ("extends: missing.yaml\n", "no such file"),
+        ("extends: [b.yaml]\n", "expected the file name"),
+    ],
+)
+def test_a_bad_extends_names_the_file(tmp_path, text, words):
+    (tmp_path / "a.yaml").write_text(text)
+    with pytest.raises(UserError, match=words):
+        read_recipe(tmp_path / "a.yaml")
+
+
+def test_the_second_training_seed_differs_from_the_shipped_recipe_only_in_seed_and_paths():
+    shipped, seed1 = read_recipe(CONFIGS / "student.yaml"), read_recipe(CONFIGS / "student-seed1.yaml")
+    differing = {key for key in shipped.keys() | seed1.keys() if shipped.get(key) != seed1.get(key)}
+    assert differing == {"seed", "output", "run_dir"}
 
 
 @pytest.mark.parametrize(

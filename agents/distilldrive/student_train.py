@@ -47,10 +47,9 @@ from agents.distilldrive.train import (
     step,
 )
 from simbench.collect import collect
-from simbench.config import load_yaml
 from simbench.errors import UserError, make_folder
 from simbench.observe.bev import BevConfig
-from simbench.recipe import Recipe, validate_config
+from simbench.recipe import Recipe, read_recipe, validate_config
 from simbench.scenario import load_scenario
 
 WEIGHTS_VARIABLE = "SIMBENCH_STUDENT_WEIGHTS"  # the student agent loads these weights instead of the shipped
@@ -222,7 +221,7 @@ class Trainer:
 
 def train_student(config_path: Path, out: Path | None = None) -> None:
     # -- recipe -------------------------------------------------------------------------------------
-    config = load_yaml(config_path)  # recorded in the weights as written
+    config = read_recipe(config_path)  # recorded in the weights as resolved
     recipe = validate_config(StudentRecipe, config, str(config_path))
     run_dir = make_folder(Path(out or recipe.run_dir), "--out" if out else f"{config_path}: field 'run_dir'")
     make_folder(Path(recipe.output).parent, f"{config_path}: field 'output'")

@@ -25,11 +25,10 @@ from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_lo
 from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
 from agents.distilldrive.recipes import EgoMLPRecipe, TeacherRecipe, TrainingRecipe
 from agents.distilldrive.vocab import build_vocabulary, command_modes
-from simbench.config import load_yaml
 from simbench.errors import UserError, make_folder
 from simbench.geometry import box_corners, boxes_overlap
 from simbench.observe.structured import STATUS_SPEED
-from simbench.recipe import validate_config
+from simbench.recipe import read_recipe, validate_config
 
 
 def _output_folders(recipe: TrainingRecipe, config_path: Path, out: Path | None, default_run_dir: str) -> Path:
@@ -108,7 +107,7 @@ def save_state(state: dict[str, torch.Tensor], path: Path, metadata: dict[str, A
 
 def train_teacher(config_path: Path, out: Path | None = None) -> None:
     # -- config -----------------------------------------------------------------------------------
-    config = load_yaml(config_path)  # recorded in the weights as written
+    config = read_recipe(config_path)  # recorded in the weights as resolved
     recipe = validate_config(TeacherRecipe, config, str(config_path))
     model_cfg, loss_cfg, vocabulary = recipe.model, recipe.loss, recipe.vocabulary_kind
     run_dir = _output_folders(recipe, config_path, out, "runs/teacher")
@@ -246,7 +245,7 @@ def evaluate_teacher(model: Teacher, dataset: FrameDataset, loss_cfg: LossConfig
 
 
 def train_ego_mlp(config_path: Path, out: Path | None = None) -> None:
-    config = load_yaml(config_path)  # recorded in the weights as written
+    config = read_recipe(config_path)  # recorded in the weights as resolved
     recipe = validate_config(EgoMLPRecipe, config, str(config_path))
     run_dir = _output_folders(recipe, config_path, out, "runs/ego-mlp")
     generator = seed_everything(recipe.seed)
