@@ -1,4 +1,5 @@
-"""Observation builders on one core: BEV 128 x 128 and structured frames per second (target >= 3000 each).
+"""Observation builders on one core: BEV frames per second at the default 128 x 128 and at the student's
+96 x 96 raster, and structured frames per second (target >= 3000 each).
 
 Usage: python benchmarks/bench_observations.py [--scenario highway] [--frames 2000]
 """
@@ -11,6 +12,7 @@ import time
 
 from simbench.control import Control
 from simbench.observe import BevRenderer, StructuredObserver
+from simbench.observe.bev import BevConfig
 from simbench.runner import ClosedLoop
 from simbench.scenario import load_scenario
 
@@ -27,7 +29,12 @@ def main() -> None:
     for _ in range(40):
         history.append(loop.backend.step(Control(0.0, 0.0)))
     history = history[-32:]
-    for name, builder in (("bev 128x128", BevRenderer()), ("structured", StructuredObserver())):
+    builders = (
+        ("bev 128x128", BevRenderer()),
+        ("bev 96x96 (student)", BevRenderer(BevConfig(size=96, resolution=0.75, ego_offset=0.27))),
+        ("structured", StructuredObserver()),
+    )
+    for name, builder in builders:
         builder(history, spec.physics_hz)  # builds the per-episode caches
         started = time.perf_counter()
         for _ in range(args.frames):

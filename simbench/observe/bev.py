@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from simbench.geometry import to_local
+from simbench.geometry import box_corners, to_local
 from simbench.world import STOP_SIGNALS, World
 
 CHANNELS = (
@@ -49,6 +49,8 @@ def _decode_heading(code: np.ndarray) -> np.ndarray:
 
 
 _CODED_HEADINGS = _decode_heading(np.arange(1, 256))  # the north-up heading of each map code 1..255
+_MAP_CHANNELS = [CHANNELS.index(name) for name in MAP_LAYERS]  # where each map-image layer goes
+_DIRECTION = CHANNELS.index("lane_direction"), MAP_LAYERS.index("lane_direction")  # raster channel, map layer
 
 
 @dataclass(frozen=True)
@@ -131,18 +133,27 @@ class BevRenderer:
         raster = np.zeros((len(CHANNELS), cfg.size, cfg.size), dtype=np.uint8)
         self._static(world, raster)
         stride = max(1, int(round(cfg.history_stride_s * physics_hz)))
+        frames = [history[i] for i in range(len(history) - 1, -1, -stride)][:4]  # now, 0.5 s ago, ...
+        # Every box of every frame (the agents', then the ego's) through one corner, frame and pixel
+        # transform: the same arithmetic per box as one call per frame, without its per-call overhead.
+        boxes = [(frame.agents.xy, frame.agents.heading, frame.agents.length, frame.agents.width) for frame in frames]
+        boxes.append(
+            (
+                np.array([[frame.ego.x, frame.ego.y] for frame in frames]),
+                np.array([frame.ego.heading for frame in frames]),
+                np.array([frame.ego.length for frame in frames]),
+                np.array([frame.ego.width for frame in frames]),
+            )
+        )
+        xy, heading, length, width = (np.concatenate(column) for column in zip(*boxes))
+        corners = box_corners(xy[:, 0], xy[:, 1], heading, length, width)
         ego = world.ego
-        ego_boxes = []
-        for k in range(4):
-            index = len(history) - 1 - k * stride
-            if index < 0:
-                break
-            frame = history[index]
-            if len(frame.agents):
-                corners = frame.agents.corners()
-                self._fill(raster[3 + k], corners, ego)
-            ego_boxes.append(frame.ego.corners())
-        self._fill(raster[7], np.array(ego_boxes), ego)
+        pixels = self._box_pixels(corners, ego)
+        ends = np.cumsum([len(frame.agents) for frame in frames])
+        for k, (start, end) in enumerate(zip([0, *ends[:-1]], ends)):
+            if end > start:
+                cv2.fillPoly(raster[3 + k], list(pixels[start:end]), 255)
+        cv2.fillPoly(raster[7], list(pixels[ends[-1] :]), 255)
         stopping = np.nonzero(np.isin(world.signals, STOP_SIGNALS))[0]
         if len(stopping):
             stop_lines = [world.lanes.centerlines[i][-2:] for i in stopping]
@@ -161,15 +172,13 @@ class BevRenderer:
         v0 = self.centre[1] - (c * dx + s * dy) / res
         affine = np.array([[s, c, u0], [-c, s, v0]])
         crop = cv2.warpAffine(m.image, affine, (cfg.size, cfg.size), flags=cv2.INTER_NEAREST)
-        for layer, name in enumerate(MAP_LAYERS):
-            raster[CHANNELS.index(name)] = crop[..., layer]
+        raster[_MAP_CHANNELS] = crop.transpose(2, 0, 1)
         # The map stores north-up headings; turn them into the ego's frame with one 256-entry lookup table.
         lut = np.zeros(256, np.uint8)
         lut[1:] = heading_code(_CODED_HEADINGS - ego.heading)
-        direction = CHANNELS.index("lane_direction")
-        raster[direction] = lut[raster[direction]]
+        raster[_DIRECTION[0]] = cv2.LUT(crop[..., _DIRECTION[1]], lut)
 
-    def _fill(self, channel: np.ndarray, corners: np.ndarray, ego) -> None:
+    def _box_pixels(self, corners: np.ndarray, ego) -> np.ndarray:
+        """[N, 4, 2] world corners -> [N, 4, 2] int32 pixel corners of the current ego frame."""
         local = to_local(corners.reshape(-1, 2), ego.xy, ego.heading)
-        pixels = np.round(self.to_pixels(local)).astype(np.int32).reshape(-1, 4, 2)
-        cv2.fillPoly(channel, list(pixels), 255)
+        return np.round(self.to_pixels(local)).astype(np.int32).reshape(-1, 4, 2)
