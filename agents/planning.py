@@ -82,32 +82,20 @@ class LanePath:
 
 
 def current_lane(world: World) -> int:
-    """The lane under the ego centre best aligned with its heading. A lane running more than 90 degrees
-    against the ego's heading is taken only when no lane anywhere runs its way: following one would plan a
-    U-turn (a learner that drifted into the oncoming lane or off the road got backward labels so)."""
+    """The lane under the ego centre best aligned with its heading (the nearest one when off-road)."""
     lanes = world.lanes
-    member = np.nonzero(lanes.lane_membership(world.ego.xy[None])[0])[0]
+    ego = world.ego
+    member = np.nonzero(lanes.lane_membership(ego.xy[None])[0])[0]
     on_route = np.isin(member, world.route.lanes)
     if on_route.any():  # at a fork, a connector that leaves the route (a roundabout exit) is not our lane
         member = member[on_route | (lanes.types[member] != LaneType.JUNCTION)]
-    everywhere = np.arange(len(lanes))
-    for candidates, aligned_only in ((member, True), (everywhere, True), (everywhere, False)):
-        lane = _best_aligned(world, candidates, aligned_only)
-        if lane is not None:
-            return lane
-    raise AssertionError("unreachable: a lane map has at least one lane")
-
-
-def _best_aligned(world: World, candidates: np.ndarray, aligned_only: bool) -> int | None:
-    """The candidate with the least lateral offset plus 10 x misalignment (route lanes preferred by 0.5)."""
-    best, best_cost = None, np.inf
+    candidates = member if len(member) else np.arange(len(lanes))
+    best, best_cost = int(candidates[0]), np.inf
     for lane in candidates:
-        line = world.lanes.centerlines[lane]
-        station, lateral = project_on_polyline(world.ego.xy[None], line)
+        line = lanes.centerlines[lane]
+        station, lateral = project_on_polyline(ego.xy[None], line)
         _, heading = interpolate_polyline(line, station)
-        misalignment = abs(float(wrap_angle(heading[0] - world.ego.heading)))
-        if aligned_only and misalignment > 0.5 * np.pi:
-            continue
+        misalignment = abs(float(wrap_angle(heading[0] - ego.heading)))
         cost = abs(float(lateral[0])) + 10.0 * misalignment
         if world.route.lanes and lane in world.route.lanes:
             cost -= 0.5  # on overlapping junction lanes, prefer the one the route takes
