@@ -246,7 +246,7 @@ class HighwayBackend:
         config.update(spec.traffic)
         self._base_config = config
         self.env = SCENES[spec.map](config=dict(config))
-        self._ids: dict[int, int] = {}
+        self._ids: dict[object, int] = {}
         self._id_counter = itertools.count()
 
     # -- episode -----------------------------------------------------------------------------
@@ -400,10 +400,15 @@ class HighwayBackend:
         return self._world()
 
     def _agent_id(self, obj: object) -> int:
-        key = id(obj)
-        if key not in self._ids:
-            self._ids[key] = next(self._id_counter)
-        return self._ids[key]
+        """A vehicle's or object's id for the episode: the next number when first seen, then kept.
+
+        Keyed by the object itself, which the table keeps alive until the next reset: the intersection
+        clears and spawns vehicles in the same step, and a key such as id(obj) would hand a cleared
+        vehicle's id (and history) to the new one that Python puts at its freed address.
+        """
+        if obj not in self._ids:
+            self._ids[obj] = next(self._id_counter)
+        return self._ids[obj]
 
     def _world(self) -> World:
         others = [v for v in self.road.vehicles if v is not self.ego_vehicle] + list(self.road.objects)

@@ -360,6 +360,9 @@ class SumoBackend:
         departures = plan_traffic(
             self.network, self.spec.traffic, self.spec.duration_s + 1.0, rng, route_lane_ids[0], depart_pos
         )
+        # A vehicle's id is its departure's index: each is added once, under its own name, into a fresh
+        # simulation, so no id is reused within an episode.
+        self._agent_ids = {departure.vehicle: i for i, departure in enumerate(departures)}
         try:
             self._start(seed)
             self._add_ego(edges, route_lane_ids[0], depart_pos)
@@ -532,7 +535,7 @@ class SumoBackend:
             heading = np.radians(90.0 - rows[:, 2])
             direction = np.stack([np.cos(heading), np.sin(heading)], axis=-1)
             agents = Agents(
-                ids=np.array([int(vehicle[1:]) for vehicle in results], dtype=np.int64),  # ids are "v<n>"
+                ids=np.array([self._agent_ids[vehicle] for vehicle in results], dtype=np.int64),
                 xy=rows[:, :2] - 0.5 * rows[:, 4:5] * direction,  # SUMO reports the front bumper
                 heading=wrap_angle(heading),
                 velocity=rows[:, 3:4] * direction,
