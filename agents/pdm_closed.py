@@ -26,9 +26,9 @@ from agents.planning import (
 )
 from simbench.agent import Agent, AgentInput
 from simbench.control import Plan
-from simbench.geometry import box_corners, boxes_overlap, project_on_polyline, wrap_angle
+from simbench.geometry import box_corners, boxes_overlap, project_on_polyline
 from simbench.scoring.collisions import REAR_ANGLE, bearing_from_ego
-from simbench.scoring.pdms import COMFORT_BOUNDS, TTC_AHEAD_ANGLE, combine
+from simbench.scoring.pdms import COMFORT_BOUNDS, TTC_AHEAD_ANGLE, combine, ttc_overlap
 from simbench.world import World
 
 SPEED_FRACTIONS = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
@@ -145,13 +145,10 @@ class PDMClosedAgent(Agent):
         steps = np.arange(0, n_steps - max(TTC_HORIZONS), 2)
         for horizon in TTC_HORIZONS:
             travel = speed[:, steps] * horizon * SIM_DT
-            h = poses[:, steps, 2]
-            x = poses[:, steps, 0] + travel * np.cos(h)
-            y = poses[:, steps, 1] + travel * np.sin(h)
-            projected = box_corners(x, y, h, ego.length, ego.width)  # [K, S, 4, 2]
-            later = agent_corners[:, steps + horizon]  # [N, S, 4, 2]
-            hit = boxes_overlap(projected[:, :, None], later.transpose(1, 0, 2, 3)[None])  # [K, S, N]
-            delta = agent_xy[:, steps + horizon].transpose(1, 0, 2)[None] - poses[:, steps, None, :2]
-            bearing = np.abs(wrap_angle(np.arctan2(delta[..., 1], delta[..., 0]) - h[..., None]))
+            x, y, h = poses[:, steps, 0], poses[:, steps, 1], poses[:, steps, 2]
+            later = agent_corners[:, steps + horizon].transpose(1, 0, 2, 3)[None]  # [1, S, N, 4, 2]
+            hit = ttc_overlap(x, y, h, travel, ego.length, ego.width, later)  # [K, S, N]
+            later_xy = agent_xy[:, steps + horizon].transpose(1, 0, 2)[None]  # [1, S, N, 2]
+            bearing = bearing_from_ego(poses[:, steps, None, :2], h[..., None], later_xy)
             violated |= (hit & (bearing < TTC_AHEAD_ANGLE)).any(axis=(1, 2))
         return np.where(violated, 0.0, 1.0)

@@ -23,7 +23,7 @@ import numpy as np
 from gymnasium import spaces
 
 from simbench.control import PLAN_STEPS, Control, Plan
-from simbench.geometry import box_corners, boxes_overlap
+from simbench.geometry import box_corners
 from simbench.observe.bev import CHANNELS, BevConfig
 from simbench.observe.structured import (
     AGENT_FEATURES,
@@ -35,7 +35,15 @@ from simbench.observe.structured import (
 from simbench.runner import ClosedLoop, reference_progress
 from simbench.scenario import builtin_scenarios, load_scenario
 from simbench.scoring.collisions import bearing_from_ego
-from simbench.scoring.pdms import COMFORT_BOUNDS, TTC_AHEAD_ANGLE, WEIGHTS, score_trace
+from simbench.scoring.pdms import (
+    COMFORT_BOUNDS,
+    TTC_AHEAD_ANGLE,
+    TTC_HORIZONS_S,
+    TTC_MIN_SPEED,
+    WEIGHTS,
+    score_trace,
+    ttc_overlap,
+)
 from simbench.world import World
 
 OBSERVATIONS = ("structured", "bev", "bev+status", "dict")
@@ -182,17 +190,17 @@ class SimbenchEnv(gym.Env):
 
     @staticmethod
     def _ttc_ok(world: World) -> float:
+        """1 unless the ego, pushed ahead at its speed by the scorer's horizons after 0 s, hits an agent ahead
+        moving at constant velocity."""
         ego, agents = world.ego, world.agents
-        if not len(agents) or ego.speed < 5e-3:
+        if not len(agents) or ego.speed < TTC_MIN_SPEED:
             return 1.0
         ahead = bearing_from_ego(ego.xy, ego.heading, agents.xy) < TTC_AHEAD_ANGLE
-        direction = np.array([np.cos(ego.heading), np.sin(ego.heading)])
-        for horizon in (0.3, 0.6, 0.9):
-            centre = ego.xy + ego.speed * horizon * direction
-            mine = box_corners(centre[0], centre[1], ego.heading, ego.length, ego.width)
+        for horizon in TTC_HORIZONS_S[1:]:
             xy = agents.xy + agents.velocity * horizon
             theirs = box_corners(xy[:, 0], xy[:, 1], agents.heading, agents.length, agents.width)
-            if (boxes_overlap(mine[None], theirs) & ahead).any():
+            hit = ttc_overlap(ego.x, ego.y, ego.heading, ego.speed * horizon, ego.length, ego.width, theirs)
+            if (hit & ahead).any():
                 return 0.0
         return 1.0
 

@@ -123,6 +123,21 @@ def _already_collided(ids: np.ndarray, first_contact: dict[int, int], before: np
     return steps < before[:, None]
 
 
+def ttc_overlap(
+    x: np.ndarray,
+    y: np.ndarray,
+    heading: np.ndarray,
+    travel: np.ndarray,
+    length: np.ndarray,
+    width: np.ndarray,
+    agent_corners: np.ndarray,
+) -> np.ndarray:
+    """The TTC test that the scorer, the env's reward and PDM-Closed share: the ego box moved `travel` metres
+    along its heading against agent boxes [..., N, 4, 2], whose agent axis follows the ego's axes -> [..., N]."""
+    ego = box_corners(x + travel * np.cos(heading), y + travel * np.sin(heading), heading, length, width)
+    return boxes_overlap(ego[..., None, :, :], agent_corners)
+
+
 def time_to_collision(
     trace: Trace, multiple_lanes: np.ndarray, off_road: np.ndarray, in_junction: np.ndarray
 ) -> tuple[float, float | None]:
@@ -146,19 +161,14 @@ def time_to_collision(
         now = np.arange(n_steps - offset)
         later = now + offset
         moving = speed[now] >= TTC_MIN_SPEED
-        travel = speed[now] * horizon
-        ego_corners = box_corners(
-            x[now] + travel * np.cos(heading[now]),
-            y[now] + travel * np.sin(heading[now]),
-            heading[now],
-            length[now],
-            width[now],
-        )
         xy = trace.agent_xy[later]
         corners = box_corners(
             xy[..., 0], xy[..., 1], trace.agent_heading[later], trace.agent_length[later], trace.agent_width[later]
         )
-        hit = trace.agent_valid[later] & boxes_overlap(ego_corners[:, None], corners)
+        travel = speed[now] * horizon
+        hit = trace.agent_valid[later] & ttc_overlap(
+            x[now], y[now], heading[now], travel, length[now], width[now], corners
+        )
         # As NAVSIM: an agent that has already collided with the ego is the collision metric's business. At the
         # 0 s horizon a first contact at this very step is still a new overlap and counts; later horizons skip
         # every agent in contact by now.
