@@ -22,7 +22,7 @@ import numpy as np
 
 from simbench.errors import UserError, make_folder
 from simbench.geometry import box_corners, boxes_overlap, to_local, to_world
-from simbench.trace import Trace
+from simbench.trace import EGO_XY, EgoField, Trace
 from simbench.world import AgentKind, Signal
 
 FORMATS = (".gif", ".mp4")
@@ -91,10 +91,8 @@ class FrameRenderer:
         self.scores = episode_scores(trace)
         self._quads = self._lane_quads()
         self._stop_lines = self._signal_lines()
-        ego_corners = box_corners(*(trace.ego[:, i] for i in (0, 1, 2, 7, 8)))
-        agent_corners = box_corners(
-            trace.agent_xy[..., 0], trace.agent_xy[..., 1], trace.agent_heading, trace.agent_length, trace.agent_width
-        )
+        ego_corners = box_corners(*trace.ego_box())
+        agent_corners = box_corners(*trace.agent_box())
         self._touching = trace.agent_valid & boxes_overlap(ego_corners[:, None], agent_corners)  # [T, N]
         self._agent_corners = agent_corners
         self._view_radius = config.size * config.resolution  # generous: anything farther is off the image
@@ -121,7 +119,7 @@ class FrameRenderer:
 
     def _pixels(self, world_xy: np.ndarray, step: int) -> np.ndarray:
         ego = self.trace.ego[step]
-        local = to_local(np.asarray(world_xy, float).reshape(-1, 2), ego[:2], ego[2])
+        local = to_local(np.asarray(world_xy, float).reshape(-1, 2), ego[EGO_XY], ego[EgoField.HEADING])
         cfg = self.config
         u = 0.5 * cfg.size - local[:, 1] / cfg.resolution
         v = cfg.ego_row * cfg.size - local[:, 0] / cfg.resolution
@@ -162,7 +160,7 @@ class FrameRenderer:
     def _agents(self, image: np.ndarray, step: int) -> None:
         trace = self.trace
         valid = trace.agent_valid[step]
-        near = valid & (np.linalg.norm(trace.agent_xy[step] - trace.ego[step, :2], axis=-1) < self._view_radius)
+        near = valid & (np.linalg.norm(trace.agent_xy[step] - trace.ego[step, EGO_XY], axis=-1) < self._view_radius)
         for n in np.nonzero(near)[0]:
             corners = self._int(self._agent_corners[step, n], step)
             kind = int(trace.agent_kind[step, n])
@@ -177,8 +175,7 @@ class FrameRenderer:
                 cv2.polylines(image, [corners], True, COLLISION, 3, cv2.LINE_AA, shift=4)
 
     def _ego(self, image: np.ndarray, step: int) -> None:
-        ego = self.trace.ego[step]
-        corners = self._int(box_corners(*ego[[0, 1, 2, 7, 8]]), step)
+        corners = self._int(box_corners(*self.trace.ego_box(step)), step)
         cv2.fillPoly(image, [corners], EGO, cv2.LINE_AA, shift=4)
         cv2.line(image, tuple(corners[0]), tuple(corners[1]), (220, 30, 30), 3, cv2.LINE_AA, shift=4)
         if self._touching[step].any():
@@ -193,7 +190,7 @@ class FrameRenderer:
 
         def path(poses: np.ndarray) -> np.ndarray:  # ego frame at planning time -> pixels now
             points = np.concatenate([np.zeros((1, 2)), poses[:, :2]])
-            return self._int(to_world(points, origin[:2], origin[2]), step)
+            return self._int(to_world(points, origin[EGO_XY], origin[EgoField.HEADING]), step)
 
         if trace.plan_modes is not None:
             weights = mode_weights(trace.plan_mode_scores[k])
@@ -216,7 +213,7 @@ class FrameRenderer:
         meta = trace.meta
         lines = [
             f"{meta.get('agent', '?')} on {meta.get('scenario', '?')}, seed {meta.get('seed', '?')}",
-            f"t {trace.t[step] - trace.t[0]:5.1f} s   speed {trace.ego[step, 3]:5.1f} m/s",
+            f"t {trace.t[step] - trace.t[0]:5.1f} s   speed {trace.ego[step, EgoField.SPEED]:5.1f} m/s",
             "   ".join(f"{label} {_fmt(s.get(key))}" for label, key in SCORE_TERMS) + f"   PDMS {_fmt(s.get('pdms'))}",
             f"(whole-episode scores)   end: {meta.get('termination') or '-'}"
             + (f" ({meta['failure']})" if meta.get("failure") else ""),

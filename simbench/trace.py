@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import json
 from dataclasses import dataclass, field
+from enum import IntEnum
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +14,25 @@ import numpy as np
 from simbench.control import Plan
 from simbench.world import Command, LaneMap, Route, World
 
-EGO_FIELDS = ("x", "y", "heading", "speed", "accel", "yaw_rate", "steer", "length", "width")
+
+class EgoField(IntEnum):
+    """The column of each ego field in Trace.ego (a row is one step's EgoState)."""
+
+    X = 0
+    Y = 1
+    HEADING = 2
+    SPEED = 3
+    ACCEL = 4
+    YAW_RATE = 5
+    STEER = 6
+    LENGTH = 7
+    WIDTH = 8
+
+
+EGO_FIELDS = tuple(column.name.lower() for column in EgoField)  # EgoState's field names, in column order
+EGO_XY = slice(EgoField.X.value, EgoField.Y.value + 1)  # the columns (x, y)
+EGO_POSE = slice(EgoField.X.value, EgoField.HEADING.value + 1)  # the columns (x, y, heading)
+EGO_BOX = (EgoField.X, EgoField.Y, EgoField.HEADING, EgoField.LENGTH, EgoField.WIDTH)  # box_corners' arguments
 # The arrays with one row per step, and those with one row per plan.
 STEP_FIELDS = (
     "t",
@@ -63,6 +82,16 @@ class Trace:
     @property
     def agent_valid(self) -> np.ndarray:
         return self.agent_ids >= 0
+
+    def ego_box(self, steps: int | slice | np.ndarray = slice(None)) -> tuple[np.ndarray, ...]:
+        """(x, y, heading, length, width) of the ego at the given steps (all by default): box_corners' arguments."""
+        return tuple(self.ego[steps, column] for column in EGO_BOX)
+
+    def agent_box(self, steps: int | slice | np.ndarray = slice(None)) -> tuple[np.ndarray, ...]:
+        """(x, y, heading, length, width) of every agent slot at the given steps (all by default): box_corners'
+        arguments, [T, N] each for all steps."""
+        xy = self.agent_xy[steps]
+        return xy[..., 0], xy[..., 1], self.agent_heading[steps], self.agent_length[steps], self.agent_width[steps]
 
     @classmethod
     def from_worlds(cls, worlds: list[World], plans: list[tuple[int, Plan, float]], meta: dict[str, Any]) -> Trace:

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from simbench.geometry import box_corners, boxes_overlap, to_world, wrap_angle
 from simbench.scoring import pdms
-from simbench.trace import Trace
+from simbench.trace import EGO_XY, EgoField, Trace
 from simbench.world import LaneMap, Route
 from tests.test_scoring import DT, Other, make_trace
 
@@ -77,8 +77,8 @@ def _moved(trace: Trace, rotation: float, shift: np.ndarray) -> Trace:
 
     cos, sin = np.cos(rotation), np.sin(rotation)
     ego = trace.ego.copy()
-    ego[:, :2] = points(trace.ego[:, :2])
-    ego[:, 2] = wrap_angle(trace.ego[:, 2] + rotation)
+    ego[:, EGO_XY] = points(trace.ego[:, EGO_XY])
+    ego[:, EgoField.HEADING] = wrap_angle(trace.ego[:, EgoField.HEADING] + rotation)
     velocity = trace.agent_velocity
     lanes = trace.lanes
     moved_lanes = LaneMap(

@@ -8,6 +8,7 @@ from enum import Enum
 import numpy as np
 
 from simbench.geometry import box_corners, boxes_overlap, segment_intersects_box, wrap_angle
+from simbench.trace import EGO_BOX, EgoField
 from simbench.world import AgentKind, LaneMap, LaneType
 
 STOPPED_SPEED = 0.05  # m/s: below this a vehicle counts as stopped
@@ -74,7 +75,8 @@ def classify_collisions(
 ) -> list[Collision]:
     """Collisions of the ego (row of EGO_FIELDS) with agents at one step, classified in DESIGN order:
     stopped ego, stopped track, rear, front, lateral."""
-    x, y, heading, speed, length, width = ego[0], ego[1], ego[2], ego[3], ego[7], ego[8]
+    x, y, heading, length, width = (ego[column] for column in EGO_BOX)
+    speed = ego[EgoField.SPEED]
     ego_corners = box_corners(x, y, heading, length, width)
     valid = agent_ids >= 0
     corners = box_corners(agent_xy[:, 0], agent_xy[:, 1], agent_heading, agent_length, agent_width)

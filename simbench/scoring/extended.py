@@ -19,7 +19,7 @@ from scipy.interpolate import CubicSpline
 from simbench.control import PLAN_DT, PLAN_STEPS
 from simbench.geometry import to_world
 from simbench.scoring.filters import ACCEL_FILTER, JERK_FILTER, YAW_RATE_FILTER, savgol
-from simbench.trace import Trace
+from simbench.trace import EGO_POSE, EGO_XY, Trace
 from simbench.world import LaneMap
 
 # NAVSIM v2 (pdm_comfort_metrics.py): the RMS of each difference between two consecutive plans must not
@@ -49,7 +49,7 @@ def _plan_features(times: np.ndarray, poses: np.ndarray, at: np.ndarray) -> dict
 def _world_plan(trace: Trace, k: int) -> tuple[np.ndarray, np.ndarray]:
     """(times [9], world poses [9, 3]) of plan k, starting with the ego's pose when it was made."""
     step = int(trace.plan_steps[k])
-    x, y, heading = trace.ego[step, :3]
+    x, y, heading = trace.ego[step, EGO_POSE]
     poses = np.asarray(trace.plan_poses[k], dtype=float)
     xy = to_world(poses[:, :2], np.array([x, y]), heading)
     world = np.concatenate([[[x, y, heading]], np.column_stack([xy, heading + poses[:, 2]])])
@@ -88,7 +88,7 @@ def distance_to_nearest_centerline(lanes: LaneMap, points: np.ndarray) -> np.nda
 def lane_keeping(trace: Trace, in_junction: np.ndarray) -> float:
     """LK: 0 if the ego centre stays more than 0.5 m from every lane centreline for 2 s in a row; junction
     steps neither count nor break a run (as NAVSIM v2 treats intersections)."""
-    deviation = distance_to_nearest_centerline(trace.lanes, trace.ego[:, :2])
+    deviation = distance_to_nearest_centerline(trace.lanes, trace.ego[:, EGO_XY])
     needed, run = int(np.ceil(LANE_KEEPING_WINDOW_S / trace.dt - 1e-9)), 0
     for deviates, junction in zip(deviation > LANE_KEEPING_DEVIATION_M, in_junction):
         if junction:

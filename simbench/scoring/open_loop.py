@@ -66,16 +66,13 @@ def rollout(log: Trace, step: int, poses: np.ndarray, steps: int) -> np.ndarray:
 
 def hits_logged_boxes(log: Trace, step: int, poses: np.ndarray) -> bool:
     """Whether the ego's box at any of the plan's poses overlaps an agent's logged box at that time."""
-    x, y, heading, length, width = log.ego[step, [0, 1, 2, 7, 8]]
+    x, y, heading, length, width = log.ego_box(step)
     later = step + int(round(PLAN_DT / log.dt)) * np.arange(1, PLAN_STEPS + 1)
     known = later < len(log)
     later, poses = later[known], np.asarray(poses, float)[known]
     xy = to_world(poses[:, :2], np.array([x, y]), heading)
     ego = box_corners(xy[:, 0], xy[:, 1], heading + poses[:, 2], length, width)  # [P, 4, 2]
-    xy = log.agent_xy[later]
-    others = box_corners(
-        xy[..., 0], xy[..., 1], log.agent_heading[later], log.agent_length[later], log.agent_width[later]
-    )  # [P, N, 4, 2]
+    others = box_corners(*log.agent_box(later))  # [P, N, 4, 2]
     return bool((log.agent_valid[later] & boxes_overlap(ego[:, None], others)).any())
 
 

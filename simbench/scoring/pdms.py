@@ -14,7 +14,7 @@ from simbench.geometry import box_corners, boxes_overlap
 from simbench.scoring import extended
 from simbench.scoring.collisions import REAR_ANGLE, bearing_from_ego, classify_collisions, lane_context
 from simbench.scoring.filters import ACCEL_FILTER, JERK_FILTER, YAW_ACCEL_FILTER, YAW_RATE_FILTER, savgol
-from simbench.trace import Trace
+from simbench.trace import EGO_XY, EgoField, Trace
 from simbench.world import LaneType, Signal
 
 TTC_HORIZONS_S = (0.0, 0.3, 0.6, 0.9)  # as NAVSIM; at 0 s a new overlap with an agent ahead counts
@@ -77,10 +77,8 @@ def no_collision(trace: Trace) -> tuple[float, list]:
     speed = np.linalg.norm(trace.agent_velocity, axis=-1)
     seen: set[int] = set()
     collisions = []
-    ego_corners = box_corners(*(trace.ego[:, i] for i in (0, 1, 2, 7, 8)))
-    agent_corners = box_corners(
-        trace.agent_xy[..., 0], trace.agent_xy[..., 1], trace.agent_heading, trace.agent_length, trace.agent_width
-    )
+    ego_corners = box_corners(*trace.ego_box())
+    agent_corners = box_corners(*trace.agent_box())
     touching = trace.agent_valid & boxes_overlap(ego_corners[:, None], agent_corners)
     for step in np.nonzero(touching.any(axis=1))[0]:
         for c in classify_collisions(
@@ -144,13 +142,12 @@ def time_to_collision(
     """TTC: project the ego box along its heading at constant speed by 0, 0.3, 0.6, 0.9 s and intersect with
     the agents' recorded boxes then. Counts if the other is ahead (< 30 deg) or, while the ego spans lanes /
     is off-road / in a junction, if it is not behind. Returns (TTC, time of the first violation)."""
-    x, y, heading, speed, length, width = (trace.ego[:, i] for i in (0, 1, 2, 3, 7, 8))
+    x, y, heading, length, width = trace.ego_box()
+    speed = trace.ego[:, EgoField.SPEED]
     relaxed = multiple_lanes | off_road | in_junction
     n_steps = len(trace)
     ego_now = box_corners(x, y, heading, length, width)
-    agents_now = box_corners(
-        trace.agent_xy[..., 0], trace.agent_xy[..., 1], trace.agent_heading, trace.agent_length, trace.agent_width
-    )
+    agents_now = box_corners(*trace.agent_box())
     touching = trace.agent_valid & boxes_overlap(ego_now[:, None], agents_now)
     collided_ids = _first_contact_steps(trace.agent_ids, touching)
     violation_steps = []
@@ -161,10 +158,7 @@ def time_to_collision(
         now = np.arange(n_steps - offset)
         later = now + offset
         moving = speed[now] >= TTC_MIN_SPEED
-        xy = trace.agent_xy[later]
-        corners = box_corners(
-            xy[..., 0], xy[..., 1], trace.agent_heading[later], trace.agent_length[later], trace.agent_width[later]
-        )
+        corners = box_corners(*trace.agent_box(later))
         travel = speed[now] * horizon
         hit = trace.agent_valid[later] & ttc_overlap(
             x[now], y[now], heading[now], travel, length[now], width[now], corners
@@ -174,7 +168,7 @@ def time_to_collision(
         # every agent in contact by now.
         hit &= ~_already_collided(trace.agent_ids[later], collided_ids, now + (offset > 0))
         ego_xy = np.stack([x[now], y[now]], -1)[:, None]
-        bearing = bearing_from_ego(ego_xy, heading[now][:, None], xy)
+        bearing = bearing_from_ego(ego_xy, heading[now][:, None], trace.agent_xy[later])
         counts = hit & ((bearing < TTC_AHEAD_ANGLE) | (relaxed[now][:, None] & (bearing <= REAR_ANGLE)))
         violation_steps.extend(now[moving & counts.any(axis=1)].tolist())
     if not violation_steps:
@@ -187,7 +181,7 @@ def traffic_light_compliance(trace: Trace) -> float:
     lane's signal is red; 1 otherwise, and on scenarios without signals."""
     if not (trace.signals == Signal.RED).any():
         return 1.0
-    x, y, heading, length = (trace.ego[:, i] for i in (0, 1, 2, 7))
+    x, y, heading, length, _ = trace.ego_box()
     front = np.stack([x + 0.5 * length * np.cos(heading), y + 0.5 * length * np.sin(heading)], -1)
     member = trace.lanes.lane_membership(front)  # [T, L]
     junction = trace.lanes.types == LaneType.JUNCTION
@@ -207,8 +201,8 @@ COMFORT_PADDING = JERK_FILTER[0] + ACCEL_FILTER[0]
 
 def _pad_with_spawn_state(trace: Trace, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(speed, lon accel, yaw rate, unwrapped heading) with n steps of the spawn state's motion before t = 0."""
-    speed, accel, yaw_rate = trace.ego[:, 3], trace.ego[:, 4], trace.ego[:, 5]
-    heading = np.unwrap(trace.ego[:, 2])
+    speed, accel, yaw_rate = (trace.ego[:, column] for column in (EgoField.SPEED, EgoField.ACCEL, EgoField.YAW_RATE))
+    heading = np.unwrap(trace.ego[:, EgoField.HEADING])
     before = -np.arange(n, 0, -1) * trace.dt
     return (
         np.concatenate([np.full(n, speed[0]), speed]),
@@ -261,7 +255,7 @@ def comfort(trace: Trace) -> tuple[float, float]:
 
 def progress_along_route(trace: Trace) -> float:
     """Metres travelled along the route centreline from the first to the last step (never negative)."""
-    start, end = trace.route.station(trace.ego[0, :2]), trace.route.station(trace.ego[-1, :2])
+    start, end = trace.route.station(trace.ego[0, EGO_XY]), trace.route.station(trace.ego[-1, EGO_XY])
     return max(0.0, end - start)
 
 
@@ -286,13 +280,13 @@ def score_trace(trace: Trace, reference_progress: float | None) -> EpisodeScore:
         score.failure = score.failure or "empty trace"
         return score
     score.duration_s = float(trace.t[-1] - trace.t[0])
-    score.mean_speed = float(trace.ego[:, 3].mean())
+    score.mean_speed = float(trace.ego[:, EgoField.SPEED].mean())
     score.progress_m = progress_along_route(trace)
     score.latency_ms = float(trace.plan_latency_ms.mean()) if len(trace.plan_latency_ms) else 0.0
     if score.failure:
         return score
-    corners = box_corners(*(trace.ego[:, i] for i in (0, 1, 2, 7, 8)))
-    multiple_lanes, off_road, in_junction = lane_context(trace.lanes, corners, trace.ego[:, :2])
+    corners = box_corners(*trace.ego_box())
+    multiple_lanes, off_road, in_junction = lane_context(trace.lanes, corners, trace.ego[:, EGO_XY])
     score.nc, collisions = no_collision(trace)
     score.any_collision = bool(collisions)
     score.at_fault_collision = any(c.at_fault for c in collisions)
