@@ -136,33 +136,30 @@ class TeacherRasterViewAgent(TeacherAgent):
         return super().act(dataclasses.replace(observation, structured=self.cut(observation.structured)))
 
 
-class TeacherBCAgent(TeacherAgent):
-    """The teacher before DAgger: behaviour cloning on the expert's own episodes (configs/teacher-bc.yaml);
-    it drives the DAgger collection whose data the shipped teacher adds."""
-
-    name = "teacher-bc"
-    weights_file = "teacher-bc.safetensors"
-
-
-class TeacherNoRLAgent(TeacherAgent):
-    """Ablation: the teacher trained without RL status optimisation (configs/teacher-no-rl.yaml)."""
-
-    name = "teacher-no-rl"
-    weights_file = "teacher-no-rl.safetensors"
+def teacher_variant(class_name: str, name: str, doc: str) -> type[TeacherAgent]:
+    """The teacher agent `name`, driving agents/weights/<name>.safetensors (which configs/<name>.yaml trains):
+    a TeacherAgent that differs only by its weights; class_name is its name in this module."""
+    namespace = {"__module__": __name__, "__qualname__": class_name, "__doc__": doc}
+    return type(class_name, (TeacherAgent,), dict(namespace, name=name, weights_file=f"{name}.safetensors"))
 
 
-class TeacherFocalAgent(TeacherAgent):
-    """Ablation: hard-label focal classification instead of the KL soft labels (configs/teacher-focal.yaml)."""
-
-    name = "teacher-focal"
-    weights_file = "teacher-focal.safetensors"
-
-
-class TeacherNoRecoveryAgent(TeacherAgent):
-    """Ablation: trained without the episodes that carry control noise (configs/teacher-no-recovery.yaml)."""
-
-    name = "teacher-no-recovery"
-    weights_file = "teacher-no-recovery.safetensors"
+TeacherBCAgent = teacher_variant(
+    "TeacherBCAgent",
+    "teacher-bc",
+    "The teacher before DAgger: behaviour cloning on the expert's own episodes; it drives the DAgger collection "
+    "whose data the shipped teacher adds.",
+)
+TeacherNoRLAgent = teacher_variant(
+    "TeacherNoRLAgent", "teacher-no-rl", "Ablation: the teacher trained without RL status optimisation."
+)
+TeacherFocalAgent = teacher_variant(
+    "TeacherFocalAgent", "teacher-focal", "Ablation: hard-label focal classification instead of the KL soft labels."
+)
+TeacherNoRecoveryAgent = teacher_variant(
+    "TeacherNoRecoveryAgent",
+    "teacher-no-recovery",
+    "Ablation: trained without the episodes that carry control noise.",
+)
 
 
 class StudentAgent(Agent):
