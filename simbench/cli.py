@@ -336,6 +336,7 @@ def collect(
     from rich.progress import Progress
 
     from simbench.agent import check_agent
+    from simbench.collect import CollectionError
     from simbench.collect import collect as run_collect
     from simbench.scenario import load_scenario
 
@@ -348,20 +349,24 @@ def collect(
         make_folder(out, "--out")
     except UserError as error:
         _fail(str(error))
-    with Progress() as progress:
-        task = progress.add_task("collecting episodes", total=len(scenario) * episodes)
-        manifest = run_collect(
-            list(scenario),
-            episodes,
-            seed,
-            out,
-            expert,
-            noise,
-            workers,
-            progress=lambda: progress.advance(task),
-            driver=driver,
-        )
-        progress.update(task, completed=len(scenario) * episodes)
+    try:
+        with Progress() as progress:
+            task = progress.add_task("collecting episodes", total=len(scenario) * episodes)
+            manifest = run_collect(
+                list(scenario),
+                episodes,
+                seed,
+                out,
+                expert,
+                noise,
+                workers,
+                progress=lambda: progress.advance(task),
+                driver=driver,
+            )
+            progress.update(task, completed=len(scenario) * episodes)
+    except CollectionError as error:  # not the user's mistake (exit 1, not 2): the dataset is incomplete
+        typer.secho(f"error: {error}", fg=typer.colors.RED, err=True)
+        raise typer.Exit(code=1) from None
     typer.echo(f"{manifest['frames']} frames in {len(manifest['shards'])} shards under {out}")
 
 

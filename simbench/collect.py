@@ -10,6 +10,10 @@ Recovery data: with ``noise_fraction`` > 0 that share of episodes gets bursts of
 noise in the executed control while the expert's clean plan is still the label,
 so a learner sees how to come back from states the expert never visits.
 
+Episodes run in the supervised worker pool of ``simbench run`` (simbench.executors): a worker that dies is
+replaced and its episode retried once; an episode that still fails is reported (CollectionError) after the
+others have been collected, and their shards are kept.
+
 DAgger (Ross et al., 2011): with a ``driver`` the driver's plans are executed and
 the expert's plans are only recorded, so the labels cover the states that the
 learner itself drives into, mistakes included.
@@ -22,6 +26,8 @@ import functools
 import json
 import os
 import subprocess
+import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,6 +37,7 @@ import numpy as np
 from simbench import __version__
 from simbench.agent import make_agent
 from simbench.control import PLAN_DT, PLAN_STEPS, Control, Plan
+from simbench.executors import SupervisedPool
 from simbench.geometry import to_local, wrap_angle
 from simbench.observe.bev import BevConfig
 from simbench.runner import worker_loop
@@ -179,6 +186,24 @@ def _code_version() -> str:
     return f"{__version__}+{commit}" if commit else __version__
 
 
+class CollectionError(RuntimeError):
+    """Some episodes produced no shard (their worker died twice, or the expert or driver raised)."""
+
+
+@dataclass(frozen=True)
+class CollectJob:
+    """One episode of a collection, as a worker receives it."""
+
+    scenario: str
+    seed: int
+    expert: str
+    noisy: bool
+    path: str
+    driver: str | None
+    bev_config: BevConfig
+    environment: dict[str, str]
+
+
 def collect(
     scenarios: list[str],
     episodes: int,
@@ -187,7 +212,7 @@ def collect(
     expert: str = "pdm-closed",
     noise_fraction: float = 0.0,
     workers: int = 1,
-    progress=None,
+    progress: Callable[[], None] | None = None,
     driver: str | None = None,
     bev_config: BevConfig = BevConfig(),
     environment: dict[str, str] | None = None,
@@ -195,31 +220,33 @@ def collect(
     """Collect shards for every (scenario, seed); returns the manifest (also written to out/manifest.json).
 
     environment: variables set in each job's process before the agents are built (a weights override such
-    as SIMBENCH_STUDENT_WEIGHTS: worker processes outlive a change to this process's environment)."""
+    as SIMBENCH_STUDENT_WEIGHTS), on top of this process's SIMBENCH_* variables: worker processes come from
+    a server that outlives a change to this process's environment.
+    Raises CollectionError, without writing the manifest, if an episode failed; the other episodes' shards are
+    kept, so running the collection again redoes only the failed ones."""
     out.mkdir(parents=True, exist_ok=True)
     specs = [load_scenario(name) for name in scenarios]
+    variables = {k: v for k, v in os.environ.items() if k.startswith("SIMBENCH_")} | (environment or {})
     jobs = []
     for spec, name in zip(specs, scenarios):
         for seed in range(first_seed, first_seed + episodes):
             noisy = bool(np.random.default_rng(seed).random() < noise_fraction)
             path = out / spec.name / f"seed{seed}.npz"
-            jobs.append((name, seed, expert, noisy, str(path), driver, bev_config, environment or {}))
-    todo = [job for job in jobs if not Path(job[4]).exists()]
-    if workers > 1:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-        from multiprocessing import get_context
-
-        with ProcessPoolExecutor(workers, mp_context=get_context("forkserver")) as pool:
-            for future in as_completed([pool.submit(_collect_job, *job) for job in todo]):
-                future.result()
-                if progress:
-                    progress()
-    else:
-        for job in todo:
-            _collect_job(*job)
-            if progress:
-                progress()
-    shards = [Path(job[4]) for job in jobs]
+            jobs.append(CollectJob(name, seed, expert, noisy, str(path), driver, bev_config, variables))
+    todo = [job for job in jobs if not Path(job.path).exists()]
+    failed = []
+    for record in SupervisedPool(workers, _collect_job, failure=_record).run(todo):
+        if record["failure"]:
+            failed.append(record)
+        if progress:
+            progress()
+    if failed:
+        lines = "\n".join(f"  {r['scenario']} seed {r['seed']}: {r['failure']}" for r in failed)
+        raise CollectionError(
+            f"{len(failed)} of {len(todo)} episodes produced no shard (the other shards are kept under {out}; "
+            f"run the collection again to redo only these):\n{lines}"
+        )
+    shards = [Path(job.path) for job in jobs]
     return _update_manifest(
         out, expert, driver or expert, specs, shards, first_seed, episodes, noise_fraction, bev_config
     )
@@ -257,20 +284,25 @@ def _update_manifest(
     return manifest
 
 
-def _collect_job(
-    scenario: str,
-    seed: int,
-    expert: str,
-    noisy: bool,
-    path: str,
-    driver: str | None,
-    bev_config: BevConfig,
-    environment: dict[str, str],
-) -> None:
-    os.environ.update(environment)
-    shard = collect_episode(load_scenario(scenario), seed, expert, noisy, driver, bev_config)
-    target = Path(path)
+def _record(job: CollectJob, failure: str | None = None) -> dict[str, Any]:
+    """What a worker reports of a job: its episode, and why it produced no shard (None: it did)."""
+    return {"scenario": job.scenario, "seed": job.seed, "failure": failure}
+
+
+def _collect_job(job: CollectJob, on_deadline: Callable[[float], None] | None = None) -> dict[str, Any]:
+    """Collect one episode into its shard (in a worker); an error fails this episode only. Collection sets no
+    plan deadline, so the pool's on_deadline goes unused."""
+    os.environ.update(job.environment)
+    try:
+        shard = collect_episode(
+            load_scenario(job.scenario), job.seed, job.expert, job.noisy, job.driver, job.bev_config
+        )
+    except Exception as error:  # noqa: BLE001 - a broken agent or simulator fails its episode only
+        where = traceback.extract_tb(error.__traceback__)[-1]
+        return _record(job, f"{type(error).__name__}: {error} ({where.filename}:{where.lineno})")
+    target = Path(job.path)
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = target.with_suffix(f".{os.getpid()}.tmp.npz")
     np.savez_compressed(tmp, **shard)
     tmp.replace(target)
+    return _record(job)

@@ -12,26 +12,28 @@ cannot stop a task stuck in C code, so the parent supervises its own workers:
 
 - Each worker is a forkserver process (fast start from a server that imported the harness but never held
   a simulation; libsumo allows one per process) with a private duplex pipe to the parent. It takes one
-  job at a time, plays it with :func:`simbench.runner.run_episode` and sends the record back.
+  job at a time, runs the pool's task on it (:func:`simbench.runner.run_episode` for ``simbench run``,
+  one episode's shard for ``simbench collect``) and sends the record back.
 - Before every ``act()`` the worker writes the plan's absolute deadline into a shared double (0 when act()
   returns). Inside the worker SIGALRM fails the episode at the deadline ("timeout: ..."); the worker lives
   on. If act() is stuck where no signal reaches it, the parent kills the worker ``HARD_KILL_GRACE_S`` after
   the deadline, records the timeout failure and starts a fresh worker.
 - The parent waits on the pipes and the process sentinels together, so a worker that dies (SIGKILL,
   segfault, os._exit) is noticed at once: its job is retried once on a fresh worker, then recorded as
-  failed with reason ``worker_crashed``. No lock or queue is shared between workers, so a worker killed at
-  any instant cannot corrupt or block the others.
+  failed with reason ``worker_crashed`` (the pool's ``failure`` makes that record). No lock or queue is
+  shared between workers, so a worker killed at any instant cannot corrupt or block the others.
 - On exit (all done, Ctrl-C, or the consumer closing the generator) idle workers are told to stop and busy
   ones are terminated; workers ignore SIGINT so a Ctrl-C reaches only the parent.
 """
 
 from __future__ import annotations
 
+import functools
 import os
 import signal
 import time
 from collections import deque
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, replace
 from multiprocessing import get_context
 from multiprocessing.connection import Connection, wait
@@ -62,7 +64,8 @@ def iter_results(
         for job in jobs:
             yield run_episode(job, save_traces, plan_timeout)
     elif executor == "process":
-        yield from SupervisedPool(workers, save_traces, plan_timeout).run(jobs)
+        task = functools.partial(run_episode, save_traces=save_traces, plan_timeout=plan_timeout)
+        yield from SupervisedPool(workers, task, plan_timeout).run(jobs)
     elif executor == "ray":
         yield from _iter_ray(jobs, workers, save_traces, plan_timeout, address)
     else:
@@ -72,8 +75,13 @@ def iter_results(
 # -- the supervised process pool ---------------------------------------------------------------------
 
 
-def _worker_main(conn: Connection, deadline: Any, save_traces: str | None, plan_timeout: float | None) -> None:
-    """A worker: receive (index, job), play it, send (index, record); None or a closed pipe ends it."""
+# A pool's task: task(job, on_deadline=publish) -> record, run in a worker; publish(t) announces the absolute
+# deadline of the plan in progress (0 when none) for the parent to enforce.
+Task = Callable[..., dict[str, Any]]
+
+
+def _worker_main(conn: Connection, deadline: Any, task: Task) -> None:
+    """A worker: receive (index, job), run the task on it, send (index, record); None or a closed pipe ends it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and shuts the workers down
 
     def publish(value: float) -> None:
@@ -87,7 +95,7 @@ def _worker_main(conn: Connection, deadline: Any, save_traces: str | None, plan_
         if message is None:
             return
         index, job = message
-        record = run_episode(job, save_traces, plan_timeout, publish)
+        record = task(job, on_deadline=publish)
         try:
             conn.send((index, record))
         except OSError:  # the parent is gone (killed): nobody wants the record, so exit quietly
@@ -103,11 +111,20 @@ class _Worker:
 
 
 class SupervisedPool:
-    """Worker processes that the parent replaces when they die or overrun a plan deadline."""
+    """Worker processes that the parent replaces when they die or overrun a plan deadline.
 
-    def __init__(self, workers: int, save_traces: str | None, plan_timeout: float | None) -> None:
+    task (picklable) runs each job in a worker; failure(job, reason) is the record of a job whose worker died
+    in every attempt or was killed at a plan deadline (plan_timeout, None: no deadline)."""
+
+    def __init__(
+        self,
+        workers: int,
+        task: Task,
+        plan_timeout: float | None = None,
+        failure: Callable[[Any, str], dict[str, Any]] = failure_record,
+    ) -> None:
         self.size = max(1, workers)
-        self.save_traces = save_traces
+        self.task, self.failure = task, failure
         self.plan_timeout = plan_timeout if plan_timeout and plan_timeout > 0 else None
         self.context = get_context("forkserver")
         self.context.set_forkserver_preload(PRELOAD)
@@ -118,7 +135,7 @@ class SupervisedPool:
         deadline = self.context.RawValue("d", 0.0)
         process = self.context.Process(
             target=_worker_main,
-            args=(child_end, deadline, self.save_traces, self.plan_timeout),
+            args=(child_end, deadline, self.task),
             daemon=True,
             name=f"simbench-worker-{len(self.workers)}",
         )
@@ -145,7 +162,8 @@ class SupervisedPool:
             return 0.5
         return min(0.5, max(0.01, min(deadlines) - time.time()))
 
-    def run(self, jobs: list[Job]) -> Iterator[dict[str, Any]]:
+    def run(self, jobs: list[Any]) -> Iterator[dict[str, Any]]:
+        """Run every job, yielding each record as soon as its job ends (completion order)."""
         pending = deque(range(len(jobs)))
         attempts = [0] * len(jobs)
         try:
@@ -169,17 +187,17 @@ class SupervisedPool:
                             if attempts[index] < MAX_ATTEMPTS:
                                 pending.appendleft(index)  # retried first, on a fresh worker
                             else:
-                                yield failure_record(jobs[index], _crash_reason(worker, attempts[index]))
+                                yield self.failure(jobs[index], _crash_reason(worker, attempts[index]))
                             continue
                         worker.job = None
                         yield record
                     elif self._overran(worker, now):  # act() stuck where SIGALRM cannot reach it
                         self._retire(worker, kill=True)
-                        yield failure_record(jobs[index], timeout_reason(self.plan_timeout or 0.0, killed=True))
+                        yield self.failure(jobs[index], timeout_reason(self.plan_timeout or 0.0, killed=True))
         finally:
             self.shutdown()
 
-    def _assign(self, worker: _Worker, index: int, jobs: list[Job], attempts: list[int]) -> None:
+    def _assign(self, worker: _Worker, index: int, jobs: list[Any], attempts: list[int]) -> None:
         attempts[index] += 1
         worker.job = index
         worker.deadline.value = 0.0

@@ -156,6 +156,20 @@ class KilledOnceAgent(Agent):
         return _straight(observation)
 
 
+class CrashesOnSeedZeroAgent(Agent):
+    """SIGKILLs its worker in every attempt of seed 0, so that episode fails for good; drives straight on others."""
+
+    inputs = frozenset({"status"})
+
+    def reset(self, scenario, seed: int) -> None:
+        self.seed = seed
+
+    def act(self, observation: AgentInput) -> Plan:
+        if self.seed == 0:
+            os.kill(os.getpid(), signal.SIGKILL)
+        return _straight(observation)
+
+
 class StraightAgent(Agent):
     inputs = frozenset({"status"})
 

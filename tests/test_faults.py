@@ -90,6 +90,24 @@ def test_a_retried_episode_scores_as_if_undisturbed(tmp_path):
         assert all(killed[seed][k] == straight[seed][k] for k in SCORES)
 
 
+def test_a_collection_survives_crashed_workers(tmp_path, monkeypatch):
+    """simbench collect runs in the supervised pool: an episode whose worker dies is retried on a fresh one; one
+    that dies in every attempt is reported after the others are collected, and their shards are kept."""
+    from simbench.collect import CollectionError, collect
+
+    monkeypatch.setenv("SIMBENCH_TEST_MARKERS", str(tmp_path))  # reaches the workers like every SIMBENCH_ variable
+    expert = T + "StraightAgent"
+    retried = collect([SHORT], 2, 0, tmp_path / "retried", expert, workers=2, driver=T + "KilledOnceAgent")
+    assert sorted(p.name for p in tmp_path.glob("seed*")) == ["seed0", "seed1"]  # both first attempts died
+    assert len(retried["shards"]) == 2 and retried["frames"] > 0
+
+    out = tmp_path / "crashed"
+    with pytest.raises(CollectionError, match=r"(?s)1 of 3 episodes.*seed 0: worker_crashed.*in 2 attempts"):
+        collect([SHORT], 3, 0, out, expert, workers=2, driver=T + "CrashesOnSeedZeroAgent")
+    assert sorted(p.name for p in (out / "merge-short").iterdir()) == ["seed1.npz", "seed2.npz"]
+    assert not (out / "manifest.json").exists()  # written once every episode has its shard
+
+
 def test_resume_skips_done_episodes_and_reruns_a_truncated_last_line(tmp_path):
     out = tmp_path / "r.jsonl"
     args = ("--agent", "constant-velocity", "--episodes", "2", "--executor", "serial", "--out", str(out))
