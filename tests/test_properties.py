@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from simbench.geometry import box_corners, boxes_overlap, to_world, wrap_angle
@@ -56,6 +56,9 @@ def _random_trace(data) -> Trace:
         ox = round(data.draw(st.floats(-20.0, 60.0), label=f"x{k}"), 3)
         oy = data.draw(st.sampled_from([0.0, 4.0]), label=f"y{k}")
         ov = data.draw(st.floats(0.0, 30.0), label=f"v{k}")
+        # An agent centred exactly on the ego has no bearing (arctan2(0, 0) = 0 whatever the ego's heading), so
+        # "ahead" for TTC is not defined there and a rotation of the world may flip it: not a scoring rule.
+        assume((ox, oy) != (0.0, y0))
         others.append(Other(x=ox + ov * DT * np.arange(n), y=oy, vx=ov))
     return make_trace(x, y, heading, speeds, np.full(n, accel), np.full(n, yaw_rate), others=tuple(others))
 
