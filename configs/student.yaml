@@ -20,7 +20,7 @@ bev:                          # the raster the student sees (stored with its wei
   ego_offset: 0.27            # the ego sits this share of the height below the centre: 55.4 m ahead, 16.6 m behind
 model:
   agent_queries: 16
-  ego_memory: status          # past poses dead-reckoned from the status (speed, accel, yaw rate): see student.py
+  ego_memory: speed           # rounds 0-7: only the current speed; round 8 switches to the status memory (below)
   generative: true
   zeta: 0.5
 loss:
@@ -43,3 +43,7 @@ rounds:
   - {driver: learner, episodes: 15, first_seed: 5500, epochs: 1, lr: 0.0005}
   - {driver: learner, episodes: 15, first_seed: 5600, epochs: 1, lr: 0.0005}
   - {driver: learner, episodes: 15, first_seed: 5700, epochs: 1, lr: 0.0005}
+  # Round 8 collects nothing: it fine-tunes on all the rounds' data with the ego memory switched to "status" (past
+  # poses dead-reckoned from the status's speed, acceleration and yaw rate). Trained with it from round 0 on, the
+  # planner learns to continue its own turning (the copycat problem) and weaves off narrow roads: docs/student-results.md.
+  - {driver: none, epochs: 2, lr: 0.0005, ego_memory: status}

@@ -239,15 +239,40 @@ def test_the_imitation_arm_trains_without_the_teachers_targets(tmp_path, monkeyp
         "model": {"agent_queries": 4, "agent_layers": 1, "generative": False},
         "loss": {"rl_weight": 0.0},
         "distill": {"kd_weight": 0.0},
-        "rounds": [{"driver": "expert", "episodes": 2, "first_seed": 0, "epochs": 1}],
+        "rounds": [
+            {"driver": "expert", "episodes": 2, "first_seed": 0, "epochs": 1},
+            {"driver": "none", "epochs": 1, "ego_memory": "status"},  # trains on round 0's data, collects nothing
+        ],
     }
     load_trainer("student")(tiny_recipe(tmp_path, "student-il", **changes), None)
-    state, _ = load_weights(tmp_path / "student-il.safetensors")
+    state, metadata = load_weights(tmp_path / "student-il.safetensors")
+    assert load_weights(tmp_path / "student-il" / "round0.safetensors")[1]["model"]["ego_memory"] == "speed"
+    assert metadata["model"]["ego_memory"] == "status"  # the switch travels with the weights
+    assert not (tmp_path / "student-il" / "round1").exists()
+    assert len((tmp_path / "student-il" / "log.csv").read_text().splitlines()) == 3
     assert not any(k.startswith(("qnets.", "ego_generative.", "agent_generative.")) for k in state)
     header = (tmp_path / "student-il" / "log.csv").read_text().splitlines()[0]
     assert "kd_" not in header and "generative" not in header and "rl_" not in header
     model, _ = load_model(tmp_path / "student-il.safetensors")
-    assert isinstance(model, Student)
+    assert isinstance(model, Student) and model.cfg.ego_memory == "status"
+
+
+@pytest.mark.parametrize(
+    ("round_", "words"),
+    [
+        ({"driver": "none", "episodes": 3, "epochs": 1}, "driver 'none' collects 0 episodes"),
+        ({"driver": "learner", "first_seed": 10, "epochs": 1}, "at least 1"),
+        ({"driver": "none", "epochs": 1, "ego_memory": "past"}, "'speed' or 'status'"),
+    ],
+)
+def test_a_round_that_does_not_fit_its_driver_is_refused(tmp_path, round_, words):
+    from agents.distilldrive.student_train import StudentRecipe
+    from simbench.errors import UserError
+    from simbench.recipe import load_config
+
+    rounds = [{"driver": "expert", "episodes": 3, "first_seed": 0, "epochs": 1}, round_]
+    with pytest.raises(UserError, match=words):
+        load_config(StudentRecipe, tiny_recipe(tmp_path, "bad", rounds=rounds))
 
 
 def test_a_first_round_the_student_drives_is_refused(tmp_path):

@@ -10,6 +10,7 @@ exactly as an uninterrupted one.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -68,14 +69,22 @@ class RasterConfig:
 
 
 class CollectionRound(Recipe):
-    """One round of the schedule: who drives, which seeds, how long to train afterwards."""
+    """One round of the schedule: who drives (or nobody: a round that only trains), which seeds, how long
+    to train afterwards, and optionally the ego memory the student uses from this round on."""
 
-    driver: Literal["expert", "learner"]  # learner: the student as trained so far
-    episodes: PositiveInt  # per scenario
-    first_seed: NonNegativeInt
+    driver: Literal["expert", "learner", "none"]  # learner: the student as trained so far; none: no collection
+    episodes: NonNegativeInt = 0  # per scenario
+    first_seed: NonNegativeInt = 0
     noise_fraction: Share = 0.0  # share of episodes with control noise (recovery data)
     epochs: PositiveInt
     lr: PositiveFloat = 1e-3
+    ego_memory: Literal["speed", "status"] | None = None  # None: keep the model's (or an earlier round's)
+
+    @model_validator(mode="after")
+    def _episodes_match_the_driver(self) -> CollectionRound:
+        if (self.driver == "none") != (self.episodes == 0):
+            raise ValueError("episodes: a round with driver 'none' collects 0 episodes, any other round at least 1")
+        return self
 
 
 class StudentRecipe(Recipe):
@@ -113,6 +122,10 @@ class Trainer:
         self.qnets = StatusQNetworks() if recipe.loss.rl_weight > 0 else None
         uses_adapter = recipe.distill.uses_teacher and recipe.distill.decoder_weight > 0
         self.adapter = DecoderAdapter(recipe.model.planner.dim) if uses_adapter else None
+
+    def use_ego_memory(self, kind: str) -> None:
+        """Switch the student's ego memory (no parameter changes: the memory is an input of the planner)."""
+        self.student.cfg = dataclasses.replace(self.student.cfg, ego_memory=kind)
 
     def modules(self) -> dict[str, torch.nn.Module]:
         return {
@@ -260,14 +273,18 @@ def train_student(config_path: Path, out: Path | None = None) -> None:
             data_dir = run_dir / f"round{index}"
             checkpoint = run_dir / f"round{index}.safetensors"
             started = time.perf_counter()
-            driver = None if spec.driver == "expert" else "student"
-            environment = {WEIGHTS_VARIABLE: str(run_dir / f"round{index - 1}.safetensors")} if driver else {}
-            if not checkpoint.exists() or not (data_dir / "manifest.json").exists():
-                collect_round(recipe, spec, data_dir, driver, bev, environment, progress)
+            if spec.ego_memory is not None:
+                trainer.use_ego_memory(spec.ego_memory)
+            round_meta = metadata | {"model": asdict(trainer.student.cfg), "round": index}
+            if spec.driver != "none":
+                driver = None if spec.driver == "expert" else "student"
+                environment = {WEIGHTS_VARIABLE: str(run_dir / f"round{index - 1}.safetensors")} if driver else {}
+                if not checkpoint.exists() or not (data_dir / "manifest.json").exists():
+                    collect_round(recipe, spec, data_dir, driver, bev, environment, progress)
+                own_train, own_val = split_round(data_dir, recipe)
+                train_paths += own_train
+                val_paths += own_val
             collected_s = time.perf_counter() - started
-            own_train, own_val = split_round(data_dir, recipe)
-            train_paths += own_train
-            val_paths += own_val
             if checkpoint.exists():  # trained before an interruption
                 trainer.load_state(load_weights(checkpoint)[0])
                 progress.update(rounds, advance=1, status=f"round {index}: resumed from {checkpoint.name}")
@@ -278,7 +295,7 @@ def train_student(config_path: Path, out: Path | None = None) -> None:
             row |= trainer.train_round(frames, train_paths, spec, generator, progress)
             row |= trainer.validate(frames, val_paths)
             row["round_s"] = time.perf_counter() - started
-            save_state(trainer.state(), checkpoint, metadata | {"round": index})
+            save_state(trainer.state(), checkpoint, round_meta)
             rows.append(row)
             write_log(log_path, rows)
             progress.update(rounds, advance=1, status=f"round {index}: val L2@3s {row['val_l2_3s']:.2f} m")
@@ -291,7 +308,7 @@ def train_student(config_path: Path, out: Path | None = None) -> None:
     # used only in training and left out.
     state = {k: v for k, v in trainer.state().items() if not k.startswith("adapter.")}
     summary = {"train_frames": float(rows[-1]["train_frames"]), "schedule_s": total_s}  # the last round's
-    save_state(state, Path(recipe.output), metadata | summary)
+    save_state(state, Path(recipe.output), metadata | {"model": asdict(trainer.student.cfg)} | summary)
     print(f"wrote {recipe.output}: {len(recipe.rounds)} rounds in {total_s / 60:.1f} min; log {log_path}")
 
 
