@@ -31,16 +31,9 @@ def _assert_same(first: list[dict], second: list[dict]) -> None:
             np.testing.assert_array_equal(a[key], b[key], err_msg=key)
 
 
-CLASS_STATE = pytest.mark.xfail(
-    strict=True,
-    reason="highway-env's intersection-v0 sets IDM parameters on the vehicle class, for every env in the process; "
-    "simbench/backends/highway.py restores them only at reset",
-)
-
-
 @pytest.mark.parametrize(
     "scenarios",
-    [("merge", "merge"), ("highway", "merge"), pytest.param(("intersection", "highway"), marks=CLASS_STATE)],
+    [("merge", "merge"), ("highway", "merge"), ("intersection", "highway"), ("intersection", "merge")],
 )
 def test_two_envs_stepped_alternately_match_their_solo_runs_bit_for_bit(scenarios):
     envs = [SimbenchEnv(name, observation="structured", action="control") for name in scenarios]

@@ -8,6 +8,7 @@ stepped directly after the ego's state is set by the harness's bicycle model.
 from __future__ import annotations
 
 import itertools
+import weakref
 from typing import Any
 
 import numpy as np
@@ -119,10 +120,27 @@ ROUNDABOUT_RING = {"se", "ex", "ee", "nx", "ne", "wx", "we", "sx"}
 MAX_LANE_LENGTH = 3000.0  # long highway-env lanes (10 km) are cut to a window around the ego
 
 # intersection-v0 overwrites these IDM class attributes (of its traffic's class) on reset; restore them
-# before every reset so an episode does not depend on which scenarios ran before it in the same process.
+# before every reset so an episode does not depend on which scenarios ran before it in the same process,
+# and reinstall a backend's own values before it steps, so that two scenes stepped alternately in one
+# process (an intersection and a motorway) each drive with their own.
 _IDM_CLASS_DEFAULTS = {
     name: getattr(IDMVehicle, name) for name in ("DISTANCE_WANTED", "COMFORT_ACC_MAX", "COMFORT_ACC_MIN", "TIME_WANTED")
 }
+_IDM_CLASSES = (IDMVehicle, FastIDMVehicle)
+_idm_class_owner: list[weakref.ref | None] = [None]  # the backend whose IDM class values are installed
+
+
+def _idm_class_values() -> tuple[dict[str, float], ...]:
+    return tuple({name: vars(cls)[name] for name in _IDM_CLASS_DEFAULTS if name in vars(cls)} for cls in _IDM_CLASSES)
+
+
+def _install_idm_class_values(values: tuple[dict[str, float], ...]) -> None:
+    for cls, own in zip(_IDM_CLASSES, values):
+        for name in _IDM_CLASS_DEFAULTS:
+            if name in own:
+                setattr(cls, name, own[name])
+            elif name in vars(cls):  # a subclass that inherits the value
+                delattr(cls, name)
 
 
 class HarnessEgo(IndexedLaneDistance, Vehicle):
@@ -251,10 +269,7 @@ class HighwayBackend:
 
     # -- episode -----------------------------------------------------------------------------
     def reset(self, seed: int) -> World:
-        for name, value in _IDM_CLASS_DEFAULTS.items():
-            setattr(IDMVehicle, name, value)
-            if name in vars(FastIDMVehicle):  # set there by an intersection reset on the fast road
-                delattr(FastIDMVehicle, name)
+        _install_idm_class_values(({**_IDM_CLASS_DEFAULTS}, {}))
         rng = np.random.default_rng(seed)
         command = self.spec.command
         if command == "random":
@@ -262,6 +277,8 @@ class HighwayBackend:
         if self.spec.map == "intersection":
             self.env.configure({"destination": INTERSECTION_DESTINATIONS.get(command, "o2")})
         self.env.reset(seed=int(seed))
+        self._idm_values = _idm_class_values()  # what this scene's reset set (the intersection's own IDM)
+        _idm_class_owner[0] = weakref.ref(self)
         self.road = self.env.unwrapped.road
         self.t = 0.0
         self.step_index = 0
@@ -380,6 +397,10 @@ class HighwayBackend:
 
     # -- stepping ----------------------------------------------------------------------------
     def step(self, control: Control) -> World:
+        owner = _idm_class_owner[0]
+        if owner is None or owner() is not self:  # another scene stepped in between
+            _install_idm_class_values(self._idm_values)
+            _idm_class_owner[0] = weakref.ref(self)
         dt = self.spec.dt
         self.ego = bicycle_step(self.ego, control, dt)
         ego = self.ego_vehicle
