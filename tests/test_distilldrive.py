@@ -320,7 +320,16 @@ def test_weights_load_without_pickle_and_bad_files_are_user_errors(tmp_path):
         load_model(foreign)
 
 
-RECIPES = sorted(p for p in (Path(__file__).parents[1] / "configs").glob("*.yaml") if p.name != "ppo.yaml")
+def _ships_weights(recipe: Path) -> bool:
+    """The recipe writes a file under agents/weights/ (a second training seed keeps its weights in its run_dir)."""
+    from simbench.recipe import read_recipe
+
+    return Path(read_recipe(recipe)["output"]).parts[:2] == ("agents", "weights")
+
+
+RECIPES = sorted(
+    p for p in (Path(__file__).parents[1] / "configs").glob("*.yaml") if p.name != "ppo.yaml" and _ships_weights(p)
+)
 
 
 @pytest.mark.parametrize("recipe", RECIPES, ids=lambda p: p.stem)
@@ -328,8 +337,9 @@ def test_shipped_weights_were_trained_by_their_committed_recipe(recipe):
     """The config each shipped file records equals the committed recipe that names it as output (apart from
     where that run wrote its files): editing a recipe without retraining its weights fails here."""
     from simbench.checkpoints import load_metadata
+    from simbench.recipe import read_recipe
 
-    config = yaml.safe_load(recipe.read_text())
+    config = read_recipe(recipe)
     recorded = load_metadata(Path(__file__).parents[1] / config["output"])["config"]
     where = ("output", "run_dir")
     assert {k: v for k, v in recorded.items() if k not in where} == {k: v for k, v in config.items() if k not in where}
