@@ -252,9 +252,8 @@ def train_student(config_path: Path, out: Path | None = None) -> None:
         )
     trainer = Trainer(recipe, teacher.planner.anchors)
     frames = StudentFrames(teacher if recipe.distill.uses_teacher else None)
-    metadata = {
+    metadata = {  # every file adds "model": the student's config as of that round (the ego memory may switch)
         "kind": "student",
-        "model": asdict(recipe.model),
         "bev": asdict(bev),
         "config": config,
         "teacher": recipe.teacher,

@@ -269,7 +269,7 @@ class HighwayBackend:
 
     # -- episode -----------------------------------------------------------------------------
     def reset(self, seed: int) -> World:
-        _install_idm_class_values(({**_IDM_CLASS_DEFAULTS}, {}))
+        _install_idm_class_values((_IDM_CLASS_DEFAULTS, {}))
         rng = np.random.default_rng(seed)
         command = self.spec.command
         if command == "random":
