@@ -6,14 +6,15 @@ set -euo pipefail
 out=${1:-leaderboard-run}
 ablation_episodes=${2:-20}
 mkdir -p "$out"
-scenarios=(-s highway -s merge -s roundabout -s intersection -s sumo-merge -s sumo-intersection -s merge-dense -s intersection-dense)
+scenarios=(-s highway -s merge -s roundabout -s intersection -s sumo-merge -s sumo-intersection -s merge-dense -s intersection-dense
+           -s sumo-merge-dense -s sumo-crossing)
 start=$(date +%s)
 # pdm-closed first: its runs fill the EP reference cache that every other agent is scored against.
 for agent in pdm-closed idm constant-velocity bev-rules teacher teacher-bc ego-mlp ppo student student-il; do
   simbench run --agent "$agent" "${scenarios[@]}" --episodes 50 --seed 1000 --workers 2 \
     --out "$out/$agent.jsonl" --resume
 done
-echo "grid wall time (10 agents x 8 scenarios x 50 seeds): $(( $(date +%s) - start )) s"
+echo "grid wall time (10 agents x 10 scenarios x 50 seeds): $(( $(date +%s) - start )) s"
 for agent in teacher-no-rl teacher-focal teacher-no-recovery; do
   simbench run --agent "$agent" "${scenarios[@]}" --episodes "$ablation_episodes" --seed 1000 --workers 2 \
     --out "$out/ablations/$agent.jsonl" --resume

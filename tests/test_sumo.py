@@ -73,7 +73,7 @@ def digest(prints: list[np.ndarray]) -> str:
     return hashlib.sha256(b"".join(p.astype(np.float64).tobytes() for p in prints)).hexdigest()
 
 
-@pytest.mark.parametrize("map_name", ["sumo-merge", "sumo-intersection"])
+@pytest.mark.parametrize("map_name", ["sumo-merge", "sumo-intersection", "sumo-crossing"])
 def test_shipped_networks_are_used_without_netconvert(map_name: str, monkeypatch: pytest.MonkeyPatch) -> None:
     def no_build(*args: object, **kwargs: object) -> None:
         raise AssertionError("netconvert ran although the shipped network matches its sources")
@@ -82,7 +82,7 @@ def test_shipped_networks_are_used_without_netconvert(map_name: str, monkeypatch
     assert network_file(map_name) == sumo.NETWORK_DIR / map_name / f"{map_name}.net.xml"
 
 
-@pytest.mark.parametrize("map_name", ["sumo-merge", "sumo-intersection"])
+@pytest.mark.parametrize("map_name", ["sumo-merge", "sumo-intersection", "sumo-crossing"])
 def test_shipped_networks_are_what_netconvert_builds_from_their_sources(map_name: str, tmp_path: Path) -> None:
     if shutil.which(sumolib.checkBinary("netconvert")) is None:
         pytest.skip("netconvert is not installed (pip install 'simbench[sumo-build]')")

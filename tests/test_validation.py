@@ -14,7 +14,7 @@ from simbench.agent import load_agent_class
 from simbench.backends import check_spec
 from simbench.checkpoints import load_state
 from simbench.errors import UserError
-from simbench.scenario import load_scenario
+from simbench.scenario import builtin_scenarios, load_scenario
 
 HIGHWAY = "name: x\nbackend: highway\nmap: merge\nduration_s: 6\n"
 SUMO = "name: x\nbackend: sumo\nmap: sumo-merge\n"
@@ -59,8 +59,8 @@ def test_backend_fields_are_checked_with_file_and_field(tmp_path, text, field, w
     assert str(path) in message and field in message and words in message, message
 
 
-@pytest.mark.parametrize("name", ["merge", "highway", "roundabout", "intersection", "sumo-merge", "sumo-intersection"])
-def test_shipped_scenarios_pass_the_checks(name):
+@pytest.mark.parametrize("name", sorted(builtin_scenarios()))
+def test_shipped_scenarios_pass_the_checks(name: str) -> None:
     check_spec(load_scenario(name))
 
 
