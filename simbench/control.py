@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import bisect
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from simbench.geometry import interpolate_polyline, polyline_arclength, project_on_polyline, to_world, wrap_angle
+from simbench.geometry import PolylineProjector, clip_float, interp_float, to_world
 from simbench.world import EgoState
 
 PLAN_STEPS = 8
@@ -57,24 +59,35 @@ class VehicleLimits:
     emergency_jerk: float = 15.0
 
 
+def _clip_scalar(value: float, low: float, high: float) -> float:
+    """``float(np.clip(value, low, high))``: on Python floats without numpy (a float32 keeps numpy's clip,
+    which rounds the bounds to float32)."""
+    if type(value) is float:
+        return clip_float(value, low, high)
+    return float(np.clip(value, low, high))
+
+
 def bicycle_step(ego: EgoState, control: Control, dt: float, limits: VehicleLimits = VehicleLimits()) -> EgoState:
-    """Advance the kinematic bicycle model (centre-of-box reference, rear axle at the box centre offset)."""
-    accel = float(np.clip(control.accel, -limits.max_decel, limits.max_accel))
-    steer = float(np.clip(control.steer, -limits.max_steer, limits.max_steer))
+    """Advance the kinematic bicycle model (centre-of-box reference, rear axle at the box centre offset).
+
+    Python floats, with numpy's own ufuncs for the trigonometry: the same bits as the numpy scalar code
+    this was, several times faster."""
+    accel = _clip_scalar(control.accel, -limits.max_decel, limits.max_accel)
+    steer = _clip_scalar(control.steer, -limits.max_steer, limits.max_steer)
     max_dsteer = limits.max_steer_rate * dt
-    steer = float(np.clip(steer, ego.steer - max_dsteer, ego.steer + max_dsteer))
-    beta = np.arctan(0.5 * np.tan(steer))
+    steer = _clip_scalar(steer, ego.steer - max_dsteer, ego.steer + max_dsteer)
+    beta = float(np.arctan(0.5 * np.tan(steer)))
     speed = max(0.0, ego.speed + accel * dt)
     mean_speed = 0.5 * (ego.speed + speed)
-    yaw_rate = mean_speed * np.sin(beta) / (0.5 * limits.wheelbase)
+    yaw_rate = mean_speed * float(np.sin(beta)) / (0.5 * limits.wheelbase)
     heading = ego.heading + yaw_rate * dt
     mid_heading = ego.heading + 0.5 * yaw_rate * dt + beta
-    x = ego.x + mean_speed * np.cos(mid_heading) * dt
-    y = ego.y + mean_speed * np.sin(mid_heading) * dt
+    x = ego.x + mean_speed * float(np.cos(mid_heading)) * dt
+    y = ego.y + mean_speed * float(np.sin(mid_heading)) * dt
     return EgoState(
         x=float(x),
         y=float(y),
-        heading=float(wrap_angle(heading)),
+        heading=_wrap(float(heading)),
         speed=float(speed),
         accel=(speed - ego.speed) / dt,
         yaw_rate=float(yaw_rate),
@@ -82,6 +95,11 @@ def bicycle_step(ego: EgoState, control: Control, dt: float, limits: VehicleLimi
         length=ego.length,
         width=ego.width,
     )
+
+
+def _wrap(angle: float) -> float:
+    """``float(wrap_angle(angle))`` of a Python float (Python's % and numpy's are the same fmod-based rule)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class Tracker:
@@ -111,15 +129,21 @@ class Tracker:
         self._last_accel = accel
 
     def set_plan(self, plan: Plan, ego: EgoState, t: float) -> None:
-        poses_world = to_world(plan.poses[:, :2], ego.xy, ego.heading)
-        path = np.concatenate([ego.xy[None], poses_world])
+        xy = np.array([ego.x, ego.y])
+        poses_world = to_world(plan.poses[:, :2], xy, ego.heading)
+        path = np.concatenate([xy[None], poses_world])
         self._path = path
+        self._projector = PolylineProjector(path)
         end_heading = ego.heading + plan.poses[-1, 2]
         self._end_direction = np.array([np.cos(end_heading), np.sin(end_heading)])
-        self._stations = polyline_arclength(path)
+        self._stations = self._projector.arclength  # polyline_arclength(path)
         # Speed profile: the ego's speed at planning time, then each segment's mean speed at its middle.
         self._times = np.concatenate([[0.0], (np.arange(PLAN_STEPS) + 0.5) * PLAN_DT])
         self._speeds = np.concatenate([[ego.speed], np.diff(self._stations) / PLAN_DT])
+        # The same values as Python floats, for the per-step control below.
+        self._time_list, self._speed_list = self._times.tolist(), self._speeds.tolist()
+        self._end = (float(path[-1, 0]), float(path[-1, 1]), float(self._stations[-1]))
+        self._end_xy = tuple(self._end_direction.tolist())
         self._t0 = t
 
     def reset(self) -> None:
@@ -127,13 +151,14 @@ class Tracker:
         self._last_accel = 0.0
 
     def _speed_at(self, tau: float) -> float:
-        """The plan's speed at tau seconds after planning."""
-        return float(np.interp(tau, self._times, self._speeds))
+        """The plan's speed at tau seconds after planning (``np.interp`` on the speed profile)."""
+        return interp_float(tau, self._time_list, self._speed_list)
 
     def _accel_at(self, tau: float) -> float:
         """The plan's acceleration at tau: the slope of the speed profile there."""
-        index = int(np.clip(np.searchsorted(self._times, tau, side="right") - 1, 0, len(self._times) - 2))
-        return float((self._speeds[index + 1] - self._speeds[index]) / (self._times[index + 1] - self._times[index]))
+        times, speeds = self._time_list, self._speed_list
+        index = min(max(bisect.bisect_right(times, tau) - 1, 0), len(times) - 2)
+        return (speeds[index + 1] - speeds[index]) / (times[index + 1] - times[index])
 
     def control(self, ego: EgoState, t: float) -> Control:
         if self._path is None:
@@ -145,23 +170,27 @@ class Tracker:
             accel = min(accel, -ego.speed / self.dt)  # come to a clean stop
         jerk = self.limits.emergency_jerk if plan_accel < -self.limits.emergency_decel else self.limits.max_jerk
         max_change = jerk * self.dt
-        accel = float(np.clip(accel, self._last_accel - max_change, self._last_accel + max_change))
-        accel = float(np.clip(accel, -self.limits.max_decel, self.limits.max_accel))
+        accel = _clip_scalar(accel, self._last_accel - max_change, self._last_accel + max_change)
+        accel = _clip_scalar(accel, -self.limits.max_decel, self.limits.max_accel)
         self._last_accel = accel
         return Control(accel, self._pure_pursuit(ego))
 
     def _pure_pursuit(self, ego: EgoState) -> float:
-        rear_axle = ego.xy - 0.5 * self.limits.wheelbase * np.array([np.cos(ego.heading), np.sin(ego.heading)])
-        lookahead = float(np.clip(0.6 * ego.speed, 4.0, 25.0))
-        if self._stations[-1] < 0.5:  # a plan to stand still: keep the wheels straight
+        half_wheelbase = 0.5 * self.limits.wheelbase
+        rear_x = ego.x - half_wheelbase * float(np.cos(ego.heading))
+        rear_y = ego.y - half_wheelbase * float(np.sin(ego.heading))
+        lookahead = _clip_scalar(0.6 * ego.speed, 4.0, 25.0)
+        end_x, end_y, end_station = self._end
+        if end_station < 0.5:  # a plan to stand still: keep the wheels straight
             return 0.0
-        station = float(project_on_polyline(rear_axle[None], self._path)[0][0])
+        station, _ = self._projector.project_point(rear_x, rear_y)
         target = station + lookahead
-        if target <= self._stations[-1]:
-            goal = interpolate_polyline(self._path, np.array([target]))[0][0]
+        if target <= end_station:
+            goal_x, goal_y = self._projector.point_at(target)
         else:  # a short plan's last segment may be centimetres of a learned planner's noise: not a direction
-            goal = self._path[-1] + (target - self._stations[-1]) * self._end_direction
-        delta = goal - rear_axle
-        alpha = wrap_angle(np.arctan2(delta[1], delta[0]) - ego.heading)
-        ld = max(np.linalg.norm(delta), 1e-3)
+            goal_x = end_x + (target - end_station) * self._end_xy[0]
+            goal_y = end_y + (target - end_station) * self._end_xy[1]
+        delta_x, delta_y = goal_x - rear_x, goal_y - rear_y
+        alpha = _wrap(float(np.arctan2(delta_y, delta_x)) - ego.heading)
+        ld = max(np.linalg.norm(np.array([delta_x, delta_y])), 1e-3)
         return float(np.arctan2(2.0 * self.limits.wheelbase * np.sin(alpha), ld))

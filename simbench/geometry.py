@@ -6,6 +6,9 @@ builders can test hundreds of boxes per call without Python loops.
 
 from __future__ import annotations
 
+import bisect
+import math
+
 import numpy as np
 
 # Corner order of every box: front-left, front-right, rear-right, rear-left.
@@ -134,3 +137,151 @@ def interpolate_polyline(polyline: np.ndarray, stations: np.ndarray) -> tuple[np
     fraction = (stations - arclength[index]) / seg_len
     positions = polyline[index] + fraction[..., None] * seg
     return positions, np.arctan2(seg[..., 1], seg[..., 0])
+
+
+# -- exact fast paths ------------------------------------------------------------------------------
+# The closed loop calls the functions above on tiny arrays (one point, a 9-point plan) thousands of times
+# per episode, where numpy's per-call overhead is most of the cost.  The helpers below give the same bits
+# as the numpy code they stand for (tests/test_geometry.py compares them on random and edge cases): Python
+# floats for + - * / and sqrt (IEEE-exact in both), numpy's own ufuncs for everything else (this machine's
+# numpy vectorises arctan2, pow, tan... with results that differ from the math module's in the last bit).
+
+
+def clip_float(x: float, low: float, high: float) -> float:
+    """``np.clip(x, low, high)`` of a Python float: a value equal to a bound is returned itself (-0.0 stays
+    -0.0), NaN stays NaN, and low > high gives high, as numpy's clip loop does."""
+    if x < low:
+        x = low
+    return high if x > high else x
+
+
+def maximum_float(a: float, b: float) -> float:
+    """``np.maximum(a, b)`` of Python floats: NaN wins, and of equal values (0.0 and -0.0) b."""
+    return a if (a > b or a != a) else b
+
+
+def minimum_float(a: float, b: float) -> float:
+    """``np.minimum(a, b)`` of Python floats: NaN wins, and of equal values (0.0 and -0.0) b."""
+    return a if (a < b or a != a) else b
+
+
+def interp_float(x: float, xp: list[float], fp: list[float]) -> float:
+    """``np.interp(x, xp, fp)`` of one Python float on lists (len(xp) >= 2, xp non-decreasing): numpy's
+    search (the last xp[j] <= x) and its formula, ``slope * (x - xp[j]) + fp[j]``, with its special cases."""
+    if x != x:
+        return x
+    last = len(xp) - 1
+    if x > xp[last]:
+        return fp[last]
+    if x < xp[0]:
+        return fp[0]
+    j = bisect.bisect_right(xp, x) - 1
+    if j == last or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    result = slope * (x - xp[j]) + fp[j]
+    if result != result:  # numpy's second try from the other end (inf - inf)
+        result = slope * (x - xp[j + 1]) + fp[j + 1]
+        if result != result and fp[j] == fp[j + 1]:
+            result = fp[j]
+    return result
+
+
+class PolylineProjector:
+    """:func:`project_on_polyline` and :func:`interpolate_polyline` on one polyline, its segments
+    computed once: the same operations element by element, so the same bits.
+
+    ``project`` takes points [N, 2] (numpy, for long polylines or many points), ``project_point`` one
+    point as floats (a Python loop: faster on short polylines).
+    """
+
+    def __init__(self, polyline: np.ndarray) -> None:
+        polyline = np.asarray(polyline, dtype=float)
+        self.polyline = polyline
+        seg = polyline[1:] - polyline[:-1]
+        steps = np.linalg.norm(seg, axis=-1)
+        self.arclength = np.concatenate([[0.0], np.cumsum(steps)])  # polyline_arclength(polyline)
+        seg_len = np.maximum(steps, 1e-9)
+        self.start_x, self.start_y = polyline[:-1, 0].copy(), polyline[:-1, 1].copy()
+        self.seg_x, self.seg_y = seg[:, 0].copy(), seg[:, 1].copy()
+        self.seg_len = seg_len
+        self.seg_len_sq = seg_len**2
+        self.headings = np.arctan2(seg[:, 1], seg[:, 0])  # interpolate_polyline's heading of each segment
+        self._lists: tuple[list[float], ...] | None = None
+
+    def __len__(self) -> int:
+        return len(self.polyline)
+
+    def project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``project_on_polyline(points, polyline)``."""
+        points = np.atleast_2d(points)
+        rel_x = points[:, 0, None] - self.start_x
+        rel_y = points[:, 1, None] - self.start_y
+        along = np.clip((rel_x * self.seg_x + rel_y * self.seg_y) / self.seg_len_sq, 0.0, 1.0)
+        gap_x = points[:, 0, None] - (self.start_x + along * self.seg_x)
+        gap_y = points[:, 1, None] - (self.start_y + along * self.seg_y)
+        dist = np.sqrt(gap_x * gap_x + gap_y * gap_y)
+        best = dist.argmin(axis=1)
+        rows = np.arange(len(points))
+        station = self.arclength[best] + along[rows, best] * self.seg_len[best]
+        cross = self.seg_x[best] * rel_y[rows, best] - self.seg_y[best] * rel_x[rows, best]
+        return station, np.sign(cross) * dist[rows, best]
+
+    def _as_lists(self) -> tuple[list[float], ...]:
+        if self._lists is None:
+            self._lists = tuple(
+                a.tolist()
+                for a in (self.start_x, self.start_y, self.seg_x, self.seg_y, self.seg_len, self.seg_len_sq)
+            ) + (self.arclength.tolist(), self.polyline[:, 0].tolist(), self.polyline[:, 1].tolist())
+        return self._lists
+
+    def project_point(self, x: float, y: float) -> tuple[float, float]:
+        """``project_on_polyline([[x, y]], polyline)`` as (station, lateral) floats."""
+        start_x, start_y, seg_x, seg_y, seg_len, seg_len_sq, arclength, _, _ = self._as_lists()
+        best, best_dist, best_along, best_rx, best_ry = -1, math.inf, 0.0, 0.0, 0.0
+        for i in range(len(seg_x)):
+            rx, ry = x - start_x[i], y - start_y[i]
+            along = clip_float((rx * seg_x[i] + ry * seg_y[i]) / seg_len_sq[i], 0.0, 1.0)
+            gx, gy = x - (start_x[i] + along * seg_x[i]), y - (start_y[i] + along * seg_y[i])
+            dist = math.sqrt(gx * gx + gy * gy)
+            if dist < best_dist or (dist != dist and best_dist == best_dist):  # argmin: first minimum, NaN first
+                best, best_dist, best_along, best_rx, best_ry = i, dist, along, rx, ry
+                if dist != dist:
+                    break
+        if best < 0:  # every distance is inf: argmin's first
+            best = 0
+            best_rx, best_ry = x - start_x[0], y - start_y[0]
+            best_along = clip_float((best_rx * seg_x[0] + best_ry * seg_y[0]) / seg_len_sq[0], 0.0, 1.0)
+            gx, gy = x - (start_x[0] + best_along * seg_x[0]), y - (start_y[0] + best_along * seg_y[0])
+            best_dist = math.sqrt(gx * gx + gy * gy)
+        station = arclength[best] + best_along * seg_len[best]
+        cross = seg_x[best] * best_ry - seg_y[best] * best_rx
+        sign = 1.0 if cross > 0 else -1.0 if cross < 0 else 0.0 if cross == 0 else cross
+        return station, sign * best_dist
+
+    def interpolate(self, stations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``interpolate_polyline(polyline, stations)``."""
+        arclength, polyline = self.arclength, self.polyline
+        stations = np.asarray(stations, dtype=float)
+        index = np.clip(np.searchsorted(arclength, stations, side="right") - 1, 0, len(polyline) - 2)
+        seg = polyline[index + 1] - polyline[index]
+        seg_len = np.maximum(arclength[index + 1] - arclength[index], 1e-9)
+        fraction = (stations - arclength[index]) / seg_len
+        positions = polyline[index] + fraction[..., None] * seg
+        return positions, self.headings[index]
+
+    def segment_at(self, station: float) -> int:
+        """The segment :meth:`interpolate` uses for one station."""
+        return min(max(bisect.bisect_right(self._as_lists()[6], station) - 1, 0), len(self.polyline) - 2)
+
+    def point_at(self, station: float) -> tuple[float, float]:
+        """``interpolate_polyline(polyline, [station])[0][0]`` as floats."""
+        _, _, _, _, _, _, arclength, xs, ys = self._as_lists()
+        i = self.segment_at(station)
+        seg_len = maximum_float(arclength[i + 1] - arclength[i], 1e-9)
+        fraction = (station - arclength[i]) / seg_len
+        return xs[i] + fraction * (xs[i + 1] - xs[i]), ys[i] + fraction * (ys[i + 1] - ys[i])
+
+    def heading_at(self, station: float) -> float:
+        """``interpolate_polyline(polyline, [station])[1][0]`` as a float."""
+        return float(self.headings[self.segment_at(station)])

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import IntEnum
+from functools import cached_property
 
 import numpy as np
 
-from simbench.geometry import box_corners, polyline_arclength, project_on_polyline, resample_polyline
+from simbench.geometry import PolylineProjector, box_corners, polyline_arclength, resample_polyline
 
 
 class LaneType(IntEnum):
@@ -126,6 +127,17 @@ class LaneMap:
         """A lane with its direct successors and predecessors (one continuous lane)."""
         return {lane, *self.successors[lane], *self.predecessors[lane]}
 
+    @cached_property
+    def _projectors(self) -> list[PolylineProjector | None]:
+        return [None] * len(self.ids)
+
+    def projector(self, lane: int) -> PolylineProjector:
+        """The lane's centreline, its segments computed once per map (planners project onto it every plan)."""
+        projector = self._projectors[lane]
+        if projector is None:
+            projector = self._projectors[lane] = PolylineProjector(self.centerlines[lane])
+        return projector
+
 
 @dataclass(frozen=True)
 class Route:
@@ -145,9 +157,14 @@ class Route:
         keep = np.concatenate([[True], np.linalg.norm(np.diff(points, axis=0), axis=-1) > 1e-3])
         return cls(lanes, resample_polyline(points[keep], spacing), command)
 
+    @cached_property
+    def projector(self) -> PolylineProjector:
+        """The centreline, its segments computed once (the runner asks for the ego's station every step)."""
+        return PolylineProjector(self.centerline)
+
     def station(self, xy: np.ndarray) -> float:
         """Arc length along the route of the point nearest to xy."""
-        return float(project_on_polyline(np.asarray(xy)[None], self.centerline)[0][0])
+        return float(self.projector.project(np.asarray(xy)[None])[0][0])
 
 
 @dataclass(frozen=True)

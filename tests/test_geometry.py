@@ -322,3 +322,58 @@ def test_overlap_matches_point_containment_for_tiny_boxes(a, px, py) -> None:
     assume(inside or outside)
     tiny = box_corners(px, py, 0.3, 1e-4, 1e-4)
     assert bool(boxes_overlap(box_corners(*a), tiny)) == inside
+
+
+def test_exact_fast_paths_give_numpys_bits() -> None:
+    """PolylineProjector and the float helpers (the closed loop's fast paths) reproduce the numpy functions
+    they stand for bit for bit: random polylines, repeated points, integer ties, points on and off them."""
+    from simbench.geometry import (
+        PolylineProjector,
+        clip_float,
+        interp_float,
+        interpolate_polyline,
+        maximum_float,
+        minimum_float,
+        project_on_polyline,
+    )
+
+    rng = np.random.default_rng(0)
+    for trial in range(400):
+        n = int(rng.integers(2, 40)) if trial % 3 else int(rng.integers(100, 300))
+        line = np.cumsum(rng.normal(size=(n, 2)) * rng.uniform(0.1, 5.0), axis=0)
+        if trial % 5 == 0:
+            line[rng.integers(1, n)] = line[0]  # a repeated point: a zero-length segment
+        if trial % 7 == 0:
+            line = np.round(line)
+        projector = PolylineProjector(line)
+        points = line[rng.integers(n, size=6)] + rng.normal(size=(6, 2)) * rng.choice([0.0, 0.5, 20.0])
+        if trial % 4 == 0:
+            points = np.round(points)
+        station, lateral = project_on_polyline(points, line)
+        fast_station, fast_lateral = projector.project(points)
+        assert fast_station.tobytes() == station.tobytes() and fast_lateral.tobytes() == lateral.tobytes()
+        for k, (x, y) in enumerate(points.tolist()):
+            assert np.array(projector.project_point(x, y)).tobytes() == np.array([station[k], lateral[k]]).tobytes()
+        stations = np.concatenate([station, rng.uniform(-5.0, projector.arclength[-1] + 5.0, 4), projector.arclength])
+        positions, headings = interpolate_polyline(line, stations)
+        fast_positions, fast_headings = projector.interpolate(stations)
+        assert fast_positions.tobytes() == positions.tobytes() and fast_headings.tobytes() == headings.tobytes()
+        for k, s in enumerate(stations.tolist()):
+            assert np.array(projector.point_at(s)).tobytes() == positions[k].tobytes()
+            assert np.float64(projector.heading_at(s)).tobytes() == headings[k].tobytes()
+    for _ in range(3000):
+        m = int(rng.integers(2, 30))
+        xp = np.sort(np.round(rng.uniform(0.0, 10.0, m), int(rng.integers(0, 3))))  # ties and repeats
+        fp = rng.normal(size=m) * 10.0
+        if rng.uniform() < 0.2:
+            fp[rng.integers(m)] = np.inf
+        x = float(rng.choice([rng.uniform(-1.0, 11.0), xp[rng.integers(m)], xp[0], xp[-1], np.nan]))
+        assert np.float64(interp_float(x, xp.tolist(), fp.tolist())).tobytes() == np.interp(x, xp, fp).tobytes()
+    values = [0.0, -0.0, 0.5, 1.0, -1.0, np.inf, -np.inf, np.nan]
+    for a in values:
+        for b in values:
+            assert np.float64(maximum_float(a, b)).tobytes() == np.maximum(a, b).tobytes()
+            assert np.float64(minimum_float(a, b)).tobytes() == np.minimum(a, b).tobytes()
+            for c in values[:-1]:
+                if b == b:
+                    assert np.float64(clip_float(a, b, c)).tobytes() == np.float64(np.clip(a, b, c)).tobytes()
