@@ -8,20 +8,24 @@ current lateral offset so a lane change is one path with a large offset.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
 from simbench.control import PLAN_DT, PLAN_STEPS, Plan
 from simbench.geometry import (
-    interpolate_polyline,
+    PolylineProjector,
+    clip_float,
+    interp_float,
+    maximum_float,
+    minimum_float,
     polyline_arclength,
-    project_on_polyline,
     resample_polyline,
     to_local,
     wrap_angle,
 )
-from simbench.world import STOP_SIGNALS, LaneType, World
+from simbench.world import STOP_SIGNALS, LaneMap, LaneType, Route, World
 
 PATH_SPACING = 1.0  # metres between path points
 LANE_CHANGE_LAT_ACCEL = 1.5  # m/s^2: the peak lateral acceleration a plan back to a lane centre asks for
@@ -52,18 +56,46 @@ class LanePath:
     ego_offset: float  # left positive
     width: float
     stop_station: float  # first red / yellow stop line ahead (inf if none)
+    # The path's points with their segments computed once (shared by every LanePath of the same lanes).
+    shape: _PathShape | None = field(default=None, repr=False, compare=False)
+
+    @cached_property
+    def projector(self) -> PolylineProjector:
+        return self.shape.projector if self.shape is not None else PolylineProjector(self.points)
+
+    @cached_property
+    def _unwrapped_headings(self) -> np.ndarray:
+        return self.shape.unwrapped_headings if self.shape is not None else np.unwrap(self.headings)
+
+    @cached_property
+    def interp_lists(self) -> tuple[list[float], list[float]]:
+        """stations and speed_envelope as lists of floats (for the float IDM rollout)."""
+        return np.asarray(self.stations, dtype=float).tolist(), np.asarray(self.speed_envelope, dtype=float).tolist()
+
+    @cached_property
+    def _leaders(self) -> dict:
+        return {}
 
     def leader(self, world: World, lateral_margin: float = 0.3, yield_to_merging: bool = False) -> tuple[float, float]:
         """Bumper-to-bumper gap and along-path speed of the nearest agent ahead on this path (inf, 0 if none);
         a red stop line counts as a stopped leader. With yield_to_merging, a vehicle ahead on an adjacent
         merging (ramp) lane counts as if already in this lane: it is about to cut in."""
+        key = (lateral_margin, yield_to_merging)
+        known = self._leaders.get(key)
+        if known is not None and known[0] is world:  # asked again for the same world (a planner's own lane)
+            return known[1]
+        result = self._leader(world, lateral_margin, yield_to_merging)
+        self._leaders[key] = (world, result)
+        return result
+
+    def _leader(self, world: World, lateral_margin: float, yield_to_merging: bool) -> tuple[float, float]:
         gap, speed = self.stop_station - self.ego_station - 0.5 * world.ego.length, 0.0
         agents = world.agents
         if len(agents):
             near = np.linalg.norm(agents.xy - world.ego.xy, axis=-1) < 150.0
             if near.any():
-                station, lateral = project_on_polyline(agents.xy[near], self.points)
-                path_heading = np.interp(station, self.stations, np.unwrap(self.headings))
+                station, lateral = self.projector.project(agents.xy[near])
+                path_heading = np.interp(station, self.stations, self._unwrapped_headings)
                 aligned = np.abs(wrap_angle(agents.heading[near] - path_heading)) < np.pi / 3
                 inside = (station > self.ego_station) & (station < self.stations[-1] - 1.0)
                 on_lane = np.abs(lateral) < 0.5 * self.width + lateral_margin
@@ -101,19 +133,35 @@ def current_lane(world: World) -> int:
 def _best_aligned(world: World, candidates: np.ndarray, aligned_only: bool) -> int | None:
     """The candidate with the least lateral offset plus 10 x misalignment (route lanes preferred by 0.5)."""
     best, best_cost = None, np.inf
+    x, y = float(world.ego.x), float(world.ego.y)
     for lane in candidates:
-        line = world.lanes.centerlines[lane]
-        station, lateral = project_on_polyline(world.ego.xy[None], line)
-        _, heading = interpolate_polyline(line, station)
-        misalignment = abs(float(wrap_angle(heading[0] - world.ego.heading)))
+        projector = world.lanes.projector(lane)
+        station, lateral = _project(projector, x, y)
+        misalignment = abs(_wrap(projector.heading_at(station) - world.ego.heading))
         if aligned_only and misalignment > 0.5 * np.pi:
             continue
-        cost = abs(float(lateral[0])) + 10.0 * misalignment
+        cost = abs(lateral) + 10.0 * misalignment
         if world.route.lanes and lane in world.route.lanes:
             cost -= 0.5  # on overlapping junction lanes, prefer the one the route takes
         if cost < best_cost:
             best, best_cost = int(lane), cost
     return best
+
+
+def _wrap(angle: float) -> float:
+    """``float(wrap_angle(angle))`` of a float (Python's % is numpy's fmod-based rule)."""
+    return (float(angle) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+SHORT_POLYLINE = 32  # segments up to which one point is projected in Python rather than with numpy
+
+
+def _project(projector: PolylineProjector, x: float, y: float) -> tuple[float, float]:
+    """``project_on_polyline([[x, y]], polyline)`` as floats, the faster way for the polyline's length."""
+    if len(projector) <= SHORT_POLYLINE + 1:
+        return projector.project_point(x, y)
+    station, lateral = projector.project(np.array([[x, y]]))
+    return float(station[0]), float(lateral[0])
 
 
 def _next_lane(world: World, lane: int, visited: set[int]) -> int | None:
@@ -134,9 +182,52 @@ def _next_lane(world: World, lane: int, visited: set[int]) -> int | None:
     return min(candidates, key=turn)
 
 
-def lane_path(world: World, lane: int, length_ahead: float = 160.0) -> LanePath:
-    """The centreline of `lane` and its successors (route first, else straightest), from behind the ego to
-    `length_ahead` metres past it."""
+@dataclass(frozen=True)
+class _PathShape:
+    """What a LanePath of a given lane is, whatever the ego's pose: the chain of lanes and its resampled
+    centreline, computed once per episode (the lane map and the route do not change)."""
+
+    chain: tuple[int, ...]
+    points: np.ndarray
+    stations: np.ndarray
+    headings: np.ndarray
+    speed_envelope: np.ndarray
+    projector: PolylineProjector
+    unwrapped_headings: np.ndarray
+
+
+class _EpisodeMemo:
+    """Per-episode constants of the lane map and route the planners ask about at every plan."""
+
+    def __init__(self, lanes: LaneMap, route: Route) -> None:
+        self.lanes, self.route = lanes, route
+        self.shapes: dict[tuple, _PathShape | None] = {}
+        self.lengths = [float(polyline_arclength(line)[-1]) for line in lanes.centerlines]
+        boxes = [(line.min(axis=0), line.max(axis=0)) for line in lanes.centerlines]
+        self.box_low = np.array([low for low, _ in boxes], dtype=float).reshape(-1, 2)
+        self.box_high = np.array([high for _, high in boxes], dtype=float).reshape(-1, 2)
+
+
+_MEMO: _EpisodeMemo | None = None
+
+
+def _memo(world: World) -> _EpisodeMemo:
+    """The memo of this world's lane map and route (one episode at a time: another map replaces it)."""
+    global _MEMO
+    memo = _MEMO
+    if memo is None or memo.lanes is not world.lanes or memo.route is not world.route:
+        memo = _MEMO = _EpisodeMemo(world.lanes, world.route)
+    return memo
+
+
+def _path_shape(world: World, lane: int, length_ahead: float) -> tuple[tuple[int, ...], np.ndarray, _PathShape | None]:
+    """The chain and resampled centreline of lane_path(world, lane, length_ahead), and their shape (None for
+    a degenerate path of under two points, whose second point depends on the ego's heading)."""
+    memo = _memo(world)
+    key = (lane, length_ahead, world.speed_range[1])
+    known = memo.shapes.get(key)
+    if known is not None:
+        return known
     lanes = world.lanes
     chain = [lane]
     predecessors = [p for p in lanes.predecessors[lane] if p in world.route.lanes] or list(lanes.predecessors[lane])
@@ -152,32 +243,54 @@ def lane_path(world: World, lane: int, length_ahead: float = 160.0) -> LanePath:
     raw = np.concatenate([lanes.centerlines[i] for i in chain])
     keep = np.concatenate([[True], np.linalg.norm(np.diff(raw, axis=0), axis=-1) > 1e-3])
     points = resample_polyline(raw[keep], PATH_SPACING)
-    if len(points) < 2:
-        points = np.stack([points[0], points[0] + np.array([np.cos(world.ego.heading), np.sin(world.ego.heading)])])
+    shape = None
+    if len(points) >= 2:
+        shape = _shape_of(tuple(chain), points, float(lanes.speed_limits[lane]), world.speed_range[1])
+    known = memo.shapes[key] = (tuple(chain), points, shape)
+    return known
+
+
+def _shape_of(chain: tuple[int, ...], points: np.ndarray, speed_limit: float, max_speed: float) -> _PathShape:
     stations = polyline_arclength(points)
     delta = np.diff(points, axis=0)
     headings = np.arctan2(delta[:, 1], delta[:, 0])
     headings = np.append(headings, headings[-1])
-    station, offset = project_on_polyline(world.ego.xy[None], points)
-    stop_station = _stop_station(world, chain, points)
+    envelope = _speed_envelope(stations, headings, speed_limit, max_speed)
+    shape = _PathShape(chain, points, stations, headings, envelope, PolylineProjector(points), np.unwrap(headings))
+    for array in (points, stations, headings, envelope, shape.unwrapped_headings):
+        array.flags.writeable = False  # shared by every LanePath of this lane in the episode
+    return shape
+
+
+def lane_path(world: World, lane: int, length_ahead: float = 160.0) -> LanePath:
+    """The centreline of `lane` and its successors (route first, else straightest), from behind the ego to
+    `length_ahead` metres past it."""
+    lanes = world.lanes
+    chain, points, shape = _path_shape(world, lane, length_ahead)
+    if shape is None:  # under two points: a unit step along the ego's heading
+        points = np.stack([points[0], points[0] + np.array([np.cos(world.ego.heading), np.sin(world.ego.heading)])])
+        shape = _shape_of(chain, points, float(lanes.speed_limits[lane]), world.speed_range[1])
+    station, offset = _project(shape.projector, float(world.ego.x), float(world.ego.y))
+    stop_station = _stop_station(world, shape)
     return LanePath(
-        lanes=tuple(chain),
-        points=points,
-        stations=stations,
-        headings=headings,
-        speed_envelope=_speed_envelope(stations, headings, float(lanes.speed_limits[lane]), world.speed_range[1]),
-        ego_station=float(station[0]),
-        ego_offset=float(offset[0]),
+        lanes=shape.chain,
+        points=shape.points,
+        stations=shape.stations,
+        headings=shape.headings,
+        speed_envelope=shape.speed_envelope,
+        ego_station=station,
+        ego_offset=offset,
         width=float(lanes.widths[lane]),
-        stop_station=stop_station if stop_station > station[0] else np.inf,
+        stop_station=stop_station if stop_station > station else np.inf,
+        shape=shape,
     )
 
 
-def _stop_station(world: World, chain: list[int], points: np.ndarray) -> float:
-    for lane in chain:
+def _stop_station(world: World, shape: _PathShape) -> float:
+    for lane in shape.chain:
         if world.signals[lane] in STOP_SIGNALS:
             end = world.lanes.centerlines[lane][-1]
-            return float(project_on_polyline(end[None], points)[0][0])
+            return _project(shape.projector, float(end[0]), float(end[1]))[0]
     return np.inf
 
 
@@ -208,6 +321,17 @@ def idm_rollout(
 ) -> tuple[np.ndarray, np.ndarray]:
     """IDM behind a constant-speed leader, vectorised over target speeds: stations and speeds [K, T]."""
     n_steps = int(round(horizon_s / dt))
+    if _float_rollout_applies(params, target_speeds, leader_gap, leader_speed):
+        # Each target speed's rollout is independent of the others: the same operations on Python floats
+        # (numpy's own power ufunc) give the same bits, several times faster for the few targets planners use.
+        rows = [
+            _rollout_floats(path, speed0, target, leader_gap, leader_speed, dt, n_steps, params)
+            for target in target_speeds.tolist()
+        ]
+        return (
+            np.array([r[0] for r in rows], dtype=float).reshape(-1, n_steps),
+            np.array([r[1] for r in rows], dtype=float).reshape(-1, n_steps),
+        )
     k = len(target_speeds)
     s = np.full(k, path.ego_station)
     v = np.full(k, max(speed0, 0.0))
@@ -244,6 +368,74 @@ def idm_rollout(
     return stations, speeds
 
 
+# Exponents numpy's ``array ** exponent`` does not hand to its power ufunc (it squares, takes the root...).
+_SPECIAL_POWERS = (-1.0, 0.0, 0.5, 1.0, 2.0)
+FLOAT_ROLLOUT_MAX_TARGETS = 8  # more targets than this: the vectorised rollout is the faster
+
+
+def _float_rollout_applies(params: IDMParams, target_speeds: np.ndarray, gap: float, leader_speed: float) -> bool:
+    """Whether the float rollout reproduces the numpy one: numpy float64 targets and plain numbers (the
+    power exponents the same ufunc on both)."""
+    exponent = params.max_accel * params.delta / params.comfort_decel
+    return (
+        isinstance(target_speeds, np.ndarray)
+        and target_speeds.dtype == np.float64
+        and target_speeds.ndim == 1
+        and len(target_speeds) <= FLOAT_ROLLOUT_MAX_TARGETS
+        and all(type(x) in (float, int) for x in (gap, leader_speed, *vars(params).values()))
+        and float(params.delta) not in _SPECIAL_POWERS
+        and -float(exponent) not in _SPECIAL_POWERS
+    )
+
+
+def _rollout_floats(
+    path: LanePath,
+    speed0: float,
+    target: float,
+    gap0: float,
+    leader_speed: float,
+    dt: float,
+    n_steps: int,
+    params: IDMParams,
+) -> tuple[list[float], list[float]]:
+    """One target speed of :func:`idm_rollout`, on Python floats (numpy semantics of minimum, maximum and
+    clip; numpy's power ufunc; ``x ** 2`` of an array is x * x)."""
+    station_list, envelope_list = path.interp_lists
+    ego_station = float(path.ego_station)
+    s, v = ego_station, float(max(speed0, 0.0))
+    max_accel, comfort_decel, max_decel = params.max_accel, params.comfort_decel, params.max_decel
+    delta, exponent = params.delta, params.max_accel * params.delta / params.comfort_decel
+    brake_scale = -(comfort_decel / max_accel)
+    finite_gap = math.isfinite(gap0)
+    sqrt_ab = 2.0 * float(np.sqrt(max_accel * comfort_decel))
+    power = np.power
+    stations, speeds = [], []
+    for step in range(n_steps):
+        t = step * dt
+        desired = minimum_float(target, interp_float(s + v * CURVE_LOOKAHEAD_S, station_list, envelope_list))
+        desired = maximum_float(desired, 0.1)
+        ratio = v / desired
+        if ratio <= 1.0:
+            free = 1.0 - float(power(ratio, delta))
+        else:
+            free = brake_scale * (1.0 - float(power(maximum_float(ratio, 1.0), -exponent)))
+        if finite_gap:
+            gap = gap0 + leader_speed * t - (s - ego_station)
+            closing = v - leader_speed
+            wanted = params.min_gap + maximum_float(0.0, v * params.time_headway + v * closing / sqrt_ab)
+            quotient = wanted / maximum_float(gap, 0.1)
+            interaction = quotient * quotient
+        else:
+            interaction = 0.0
+        accel = clip_float(max_accel * (free - interaction), -max_decel, max_accel)
+        new_v = maximum_float(v + accel * dt, 0.0)
+        s = s + 0.5 * (v + new_v) * dt
+        v = new_v
+        stations.append(s)
+        speeds.append(v)
+    return stations, speeds
+
+
 def lateral_profile(offset0: float, rate0: float, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(offset, its rate) at times t: a cubic from the ego's lateral offset and lateral speed to the centreline.
 
@@ -266,7 +458,7 @@ def poses_along(path: LanePath, stations: np.ndarray, lateral_rate: float, dt: f
     k, n_steps = stations.shape
     t = (np.arange(n_steps) + 1) * dt
     offset, d_offset = lateral_profile(path.ego_offset, lateral_rate, t)
-    centre, heading = interpolate_polyline(path.points, stations.reshape(-1))
+    centre, heading = path.projector.interpolate(stations.reshape(-1))  # interpolate_polyline(path.points, ...)
     centre, heading = centre.reshape(k, n_steps, 2), heading.reshape(k, n_steps)
     normal = np.stack([-np.sin(heading), np.cos(heading)], -1)
     xy = centre + offset[None, :, None] * normal
@@ -277,8 +469,8 @@ def poses_along(path: LanePath, stations: np.ndarray, lateral_rate: float, dt: f
 
 def lateral_rate(world: World, path: LanePath) -> float:
     """The ego's speed across the path (m/s, left positive)."""
-    _, heading = interpolate_polyline(path.points, np.array([path.ego_station]))
-    return float(world.ego.speed * np.sin(wrap_angle(world.ego.heading - heading[0])))
+    heading = path.projector.heading_at(path.ego_station)
+    return float(world.ego.speed * np.sin(_wrap(world.ego.heading - heading)))
 
 
 def plan_from_world_poses(world: World, poses: np.ndarray, dt: float = 0.1) -> np.ndarray:
@@ -289,26 +481,43 @@ def plan_from_world_poses(world: World, poses: np.ndarray, dt: float = 0.1) -> n
     return np.concatenate([local, wrap_angle(picked[:, 2:] - world.ego.heading)], -1)
 
 
+NEIGHBOUR_SLACK = 1e-3  # metres: a lane is skipped only when its bounding box is farther than this beyond reach
+
+
 def neighbour_lanes(world: World, lane: int) -> list[int]:
     """Lanes one lane-width to either side of `lane`, heading the same way (not junction connectors, and no
     on-ramp unless the ego is on one: a ramp ends, so changing into it leads off the road)."""
     lanes = world.lanes
     ego = world.ego
+    if lanes.types[lane] == LaneType.JUNCTION:
+        return []
     width = lanes.widths[lane]
-    _, own_offset = project_on_polyline(ego.xy[None], lanes.centerlines[lane])
+    x, y = float(ego.x), float(ego.y)
+    _, own_offset = _project(lanes.projector(lane), x, y)
     excluded = {LaneType.JUNCTION} if lanes.types[lane] == LaneType.RAMP else {LaneType.JUNCTION, LaneType.RAMP}
+    memo = _memo(world)
+    # A lane's |offset| is at least the distance to its bounding box, so a lane farther than the widest
+    # accepted shift plus our own offset cannot pass the shift test below.
+    below, above = memo.box_low - (x, y), (x, y) - memo.box_high
+    box_distance = np.hypot(
+        np.maximum(np.maximum(below[:, 0], above[:, 0]), 0.0), np.maximum(np.maximum(below[:, 1], above[:, 1]), 0.0)
+    )
+    reach = 1.4 * float(width) + abs(own_offset) + NEIGHBOUR_SLACK
+    candidates = np.flatnonzero(~(box_distance > reach)).tolist()
+    if 0.6 * width < abs(own_offset) < 1.4 * width:
+        # a lane whose nearest point lies on the line through a segment (lateral 0, however far) would pass
+        candidates = list(range(len(lanes)))
     result = []
-    for other in range(len(lanes)):
-        if other == lane or lanes.types[other] in excluded or lanes.types[lane] == LaneType.JUNCTION:
+    for other in candidates:
+        if other == lane or lanes.types[other] in excluded:
             continue
-        line = lanes.centerlines[other]
-        station, offset = project_on_polyline(ego.xy[None], line)
-        if not (0.0 < station[0] < polyline_arclength(line)[-1] - 10.0):
+        projector = lanes.projector(other)
+        station, offset = _project(projector, x, y)
+        if not (0.0 < station < memo.lengths[other] - 10.0):
             continue
-        _, heading = interpolate_polyline(line, station)
-        if abs(float(wrap_angle(heading[0] - ego.heading))) > np.pi / 6:
+        if abs(_wrap(projector.heading_at(station) - ego.heading)) > np.pi / 6:
             continue
-        shift = abs(float(offset[0] - own_offset[0]))
+        shift = abs(offset - own_offset)
         if 0.6 * width < shift < 1.4 * width:
             result.append(other)
     return result

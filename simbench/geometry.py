@@ -230,8 +230,7 @@ class PolylineProjector:
     def _as_lists(self) -> tuple[list[float], ...]:
         if self._lists is None:
             self._lists = tuple(
-                a.tolist()
-                for a in (self.start_x, self.start_y, self.seg_x, self.seg_y, self.seg_len, self.seg_len_sq)
+                a.tolist() for a in (self.start_x, self.start_y, self.seg_x, self.seg_y, self.seg_len, self.seg_len_sq)
             ) + (self.arclength.tolist(), self.polyline[:, 0].tolist(), self.polyline[:, 1].tolist())
         return self._lists
 

@@ -58,3 +58,43 @@ def test_current_lane_falls_back_when_every_lane_runs_against_the_ego() -> None:
     route = Route.from_lanes(west_only, (0,), Command.STRAIGHT)
     world = World(0.0, 0, ego, Agents.empty(), west_only, route, np.zeros(1, np.int8))
     assert current_lane(world) == 0
+
+
+def test_float_rollout_and_pruned_neighbours_give_the_numpy_bits(monkeypatch) -> None:
+    """The planners' fast paths (the IDM rollout on Python floats, the neighbour search that skips lanes by
+    their bounding box, the per-episode path shapes) give exactly what the plain numpy code gives, on the
+    Worlds of real episodes."""
+    import agents.planning as planning
+    from simbench.agent import make_agent
+    from simbench.runner import ClosedLoop
+    from simbench.scenario import load_scenario
+
+    def full_scan(world: World, lane: int) -> list[int]:  # neighbour_lanes without the bounding-box skip
+        monkeypatch.setattr(planning, "NEIGHBOUR_SLACK", np.inf)
+        try:
+            return planning.neighbour_lanes(world, lane)
+        finally:
+            monkeypatch.undo()
+
+    targets = (np.array([np.inf]), np.array([0.0, 2.5, 5.0, 7.5, 10.0]))
+    for scenario in ("merge", "roundabout", "intersection"):
+        spec = load_scenario(scenario)
+        agent = make_agent("idm")
+        loop = ClosedLoop(spec, agent.inputs)
+        agent.reset(spec, 4)
+        loop.reset(4)
+        while not loop.done:
+            observation = loop.observe()
+            world = observation.world
+            lane = current_lane(world)
+            assert planning.neighbour_lanes(world, lane) == full_scan(world, lane)
+            for other in [lane, *planning.neighbour_lanes(world, lane)]:
+                path = planning.lane_path(world, other)
+                gap, leader_speed = path.leader(world)
+                for speeds in targets:
+                    fast = planning.idm_rollout(path, world.ego.speed, speeds, gap, leader_speed)
+                    monkeypatch.setattr(planning, "FLOAT_ROLLOUT_MAX_TARGETS", 0)  # the vectorised rollout
+                    slow = planning.idm_rollout(path, world.ego.speed, speeds, gap, leader_speed)
+                    monkeypatch.undo()
+                    assert fast[0].tobytes() == slow[0].tobytes() and fast[1].tobytes() == slow[1].tobytes()
+            loop.apply(agent.act(observation))
