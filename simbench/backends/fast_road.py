@@ -30,14 +30,16 @@ from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Landmark, RoadObject
 
-try:  # numpy >= 2
-    from numpy._core.umath import clip as _clip_ufunc
-except ImportError:  # numpy 1.x
-    from numpy.core.umath import clip as _clip_ufunc
+from simbench.geometry import clip_float
 
 # Skipping a candidate needs its bound to exceed the threshold by more than this (m): far more than
 # the rounding difference between a vectorised and a scalar computation of the same distance.
 SLACK = 1e-3
+# The closest-lane grid: square cells (m), the distance to a vehicle's previous lane up to which the grid
+# answers (m), and the most cells one lane may cover before it is listed everywhere.
+GRID_CELL = 8.0
+GRID_MARGIN = 6.0
+GRID_MAX_CELLS = 20000
 
 
 class FastRoadNetwork(RoadNetwork):
@@ -46,6 +48,7 @@ class FastRoadNetwork(RoadNetwork):
     def add_lane(self, _from: str, _to: str, lane: AbstractLane) -> None:
         super().add_lane(_from, _to, lane)
         self.__dict__.pop("_lane_table", None)
+        self.__dict__.pop("_lane_grid", None)
 
     def get_closest_lane_index(self, position: np.ndarray, heading: float | None = None) -> LaneIndex:
         """Same result as highway-env's scan of every lane (first lane of least distance in graph order).
@@ -85,7 +88,69 @@ class FastRoadNetwork(RoadNetwork):
                     boxes.append(_bounding_box(lane))
         table = (indexes, lanes, boxes)
         self._lane_table = table
+        self.__dict__.pop("_lane_grid", None)
         return table
+
+    def closest_lane_index(self, position: np.ndarray, heading: float | None, hint: Any) -> LaneIndex:
+        """``get_closest_lane_index(position, heading)`` for a vehicle that was on lane ``hint`` a step ago.
+
+        The hint's distance d bounds the answer's; every lane within d of the position has its bounding
+        box within d, so (for d under GRID_MARGIN) it is listed in the grid cell of the position. Only those
+        lanes are measured (those whose box is farther than the best distance so far are skipped), in index
+        order, keeping highway-env's first-of-equals; anything else falls back to the full search.
+        """
+        indexes, lanes, boxes = self.__dict__.get("_lane_table") or self._build_lane_table()
+        grid = self.__dict__.get("_lane_grid") or self._build_lane_grid(indexes, boxes)
+        positions, cells, everywhere = grid
+        h = positions.get(hint) if isinstance(hint, tuple) else None
+        x, y = float(position[0]), float(position[1])
+        if h is None or not (math.isfinite(x) and math.isfinite(y) and (heading is None or math.isfinite(heading))):
+            return self.get_closest_lane_index(position, heading)
+        best_distance = lanes[h].distance_with_heading(position, heading)
+        if not best_distance <= GRID_MARGIN - SLACK:  # far from its lane (or NaN): search them all
+            return self.get_closest_lane_index(position, heading)
+        best = h
+        for i in cells.get((math.floor(x / GRID_CELL), math.floor(y / GRID_CELL)), everywhere):
+            if i == h:
+                continue
+            x0, y0, x1, y1 = boxes[i]
+            if math.hypot(max(x0 - x, x - x1, 0.0), max(y0 - y, y - y1, 0.0)) - SLACK > best_distance:
+                continue
+            distance = lanes[i].distance_with_heading(position, heading)
+            if distance != distance:  # a degenerate lane: highway-env's argmin picks the first NaN
+                return self.get_closest_lane_index(position, heading)
+            if distance < best_distance or (distance == best_distance and i < best):
+                best, best_distance = i, distance
+        return indexes[best]
+
+    def _build_lane_grid(
+        self, indexes: list[LaneIndex], boxes: list[tuple[float, ...]]
+    ) -> tuple[dict[LaneIndex, int], dict[tuple[int, int], list[int]], list[int]]:
+        """Per GRID_CELL square, the lanes whose bounding box grown by GRID_MARGIN overlaps it (in index
+        order; lanes with an unbounded or huge box are in every cell, and are all a cell outside the grid has)."""
+        everywhere, spans = [], []
+        for i, (x0, y0, x1, y1) in enumerate(boxes):
+            if not all(math.isfinite(v) for v in (x0, y0, x1, y1)):
+                everywhere.append(i)
+                continue
+            span = [
+                math.floor(v / GRID_CELL)
+                for v in (x0 - GRID_MARGIN, y0 - GRID_MARGIN, x1 + GRID_MARGIN, y1 + GRID_MARGIN)
+            ]
+            if (span[2] - span[0] + 1) * (span[3] - span[1] + 1) > GRID_MAX_CELLS:
+                everywhere.append(i)
+            else:
+                spans.append((i, span))
+        cells: dict[tuple[int, int], list[int]] = {}
+        for i, (cx0, cy0, cx1, cy1) in spans:
+            for cx in range(cx0, cx1 + 1):
+                for cy in range(cy0, cy1 + 1):
+                    cells.setdefault((cx, cy), list(everywhere)).append(i)
+        for members in cells.values():
+            members.sort()
+        grid = ({index: i for i, index in enumerate(indexes)}, cells, everywhere)
+        self._lane_grid = grid
+        return grid
 
 
 _BOXES: weakref.WeakKeyDictionary[AbstractLane, tuple[float, float, float, float]] = weakref.WeakKeyDictionary()
@@ -261,7 +326,21 @@ class FastRoad(Road):
 
 class IndexedLaneDistance:
     """Vehicle mixin: ``lane_distance_to`` from the fast road's per-step coordinates while it decides
-    actions (IDM asks it for every leader, MOBIL for every candidate), highway-env's otherwise."""
+    actions (IDM asks it for every leader, MOBIL for every candidate), highway-env's otherwise; and the
+    lane after each move found from the previous one (FastRoadNetwork.closest_lane_index)."""
+
+    def on_state_update(self) -> None:
+        road = self.road
+        if not road:
+            return
+        network = road.network
+        if isinstance(network, FastRoadNetwork):
+            self.lane_index = network.closest_lane_index(self.position, self.heading, self.lane_index)
+        else:
+            self.lane_index = network.get_closest_lane_index(self.position, self.heading)
+        self.lane = network.get_lane(self.lane_index)
+        if road.record_history:
+            self.history.appendleft(self.create_from(self))
 
     def lane_distance_to(self, other: RoadObject, lane: AbstractLane | None = None) -> float:
         index = getattr(self.road, "_neighbour_index", None)
@@ -299,6 +378,24 @@ class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
             action["acceleration"] = min(action["acceleration"], target_idm_acceleration)
         action["acceleration"] = _clip(action["acceleration"], -self.ACC_MAX, self.ACC_MAX)
         Vehicle.act(self, action)
+
+    def step(self, dt: float) -> None:
+        """IDMVehicle.step and Vehicle.step (highway-env 1.12.1) in one, the velocity vector's two components
+        computed as the scalars they are (the same operations on the same values: the same bits)."""
+        self.timer += dt
+        self.clip_actions()
+        beta = np.arctan(1 / 2 * np.tan(self.action["steering"]))
+        angle = self.heading + beta
+        position = self.position
+        position[0] += self.speed * np.cos(angle) * dt
+        position[1] += self.speed * np.sin(angle) * dt
+        if self.impact is not None:
+            self.position += self.impact
+            self.crashed = True
+            self.impact = None
+        self.heading += self.speed * np.sin(beta) / (self.LENGTH / 2) * dt
+        self.speed += self.action["acceleration"] * dt
+        self.on_state_update()
 
     def _coordinates(self, lane: AbstractLane) -> tuple[float, float]:
         index = getattr(self.road, "_neighbour_index", None)
@@ -361,10 +458,14 @@ class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
 
 
 def _clip(value: Any, low: float, high: float) -> Any:
-    """``np.clip`` of a scalar: its ufunc directly for floats (what np.clip ends up calling), else np.clip."""
-    if isinstance(value, float):  # the bounds here are numbers: constants or a lane's speed limit
-        return _clip_ufunc(value, low, high)
+    """``np.clip`` of a scalar: for floats, numpy's clip rule on Python floats (simbench.geometry.clip_float:
+    a value equal to a bound stays itself, NaN stays NaN), returned as the np.float64 np.clip returns."""
+    if isinstance(value, float) and type(low) in (float, int) and type(high) in (float, int):
+        return _float64(clip_float(value, low, high))
     return np.clip(value, low, high)
+
+
+_float64 = np.float64
 
 
 def _collision_candidates(vehicles: list[Vehicle], objects: list[RoadObject], dt: float) -> list[tuple[int, int]]:
