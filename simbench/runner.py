@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import math
 import os
 import signal
 import threading
@@ -262,8 +263,17 @@ class ClosedLoop:
             return False
         # Boxes can only overlap when their centres are closer than the sum of their half-diagonals: most
         # steps touch nobody, and this test is ~20x cheaper than classifying (which then sees every agent).
-        reach = 0.5 * (np.hypot(world.ego.length, world.ego.width) + np.hypot(agents.length, agents.width))
-        if np.all(np.hypot(*(agents.xy - world.ego.xy).T) > reach + 1e-6):  # (NaN is never ruled out)
+        # Classifying an agent that touches nobody finds nothing, so the test may err only that way: its
+        # margin (2e-6 m) covers any rounding difference between math.hypot and numpy's.
+        ego = world.ego
+        ego_x, ego_y, ego_reach = ego.x, ego.y, 0.5 * math.hypot(ego.length, ego.width) + 2e-6
+        hypot = math.hypot
+        for x, y, length, width in zip(
+            agents.xy[:, 0].tolist(), agents.xy[:, 1].tolist(), agents.length.tolist(), agents.width.tolist()
+        ):
+            if not hypot(x - ego_x, y - ego_y) > ego_reach + 0.5 * hypot(length, width):  # (NaN is never ruled out)
+                break
+        else:
             return False
         ego = np.array([getattr(world.ego, f) for f in EGO_FIELDS])
         collisions = classify_collisions(

@@ -352,10 +352,10 @@ class IndexedLaneDistance:
 
 class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
     """highway-env's IDM/MOBIL vehicle, minus its overheads: lane coordinates come from the fast road's
-    per-step index (and so do velocities and directions), and scalar clips call numpy's clip ufunc
-    directly (``np.clip`` on a scalar spends ~3 us dispatching to that same ufunc).  The methods below
-    are highway-env 1.12.1's with only those substitutions; tests/test_fast_road.py checks that
-    episodes stay bit-identical."""
+    per-step index (and so do velocities and directions), scalar clips and squares are computed on
+    floats with numpy's rules (``np.clip`` on a scalar spends ~3 us dispatching), and the step moves the
+    position one coordinate at a time.  The methods below are highway-env 1.12.1's with only those
+    substitutions; tests/test_fast_road.py checks that episodes stay bit-identical."""
 
     def act(self, action: dict | str | None = None) -> None:
         if self.crashed:
@@ -439,9 +439,8 @@ class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
         )
         if front_vehicle:
             d = ego_vehicle.lane_distance_to(front_vehicle)
-            acceleration -= self.COMFORT_ACC_MAX * np.power(
-                self.desired_gap(ego_vehicle, front_vehicle) / utils.not_zero(d), 2
-            )
+            ratio = self.desired_gap(ego_vehicle, front_vehicle) / utils.not_zero(d)
+            acceleration -= self.COMFORT_ACC_MAX * (ratio * ratio)  # np.power(ratio, 2) is ratio * ratio
         return acceleration
 
     def desired_gap(self, ego_vehicle: Vehicle, front_vehicle: Vehicle | None = None, projected: bool = True) -> float:
@@ -454,7 +453,8 @@ class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
         tau = self.TIME_WANTED
         ab = -self.COMFORT_ACC_MAX * self.COMFORT_ACC_MIN
         dv = np.dot(ego_velocity - front_velocity, ego_direction)
-        return d0 + ego_vehicle.speed * tau + ego_vehicle.speed * dv / (2 * np.sqrt(ab))
+        root = math.sqrt(ab) if ab >= 0 else np.sqrt(ab)  # both correctly rounded
+        return d0 + ego_vehicle.speed * tau + ego_vehicle.speed * dv / (2 * root)
 
 
 def _clip(value: Any, low: float, high: float) -> Any:
