@@ -160,8 +160,7 @@ def _project(projector: PolylineProjector, x: float, y: float) -> tuple[float, f
     """``project_on_polyline([[x, y]], polyline)`` as floats, the faster way for the polyline's length."""
     if len(projector) <= SHORT_POLYLINE + 1:
         return projector.project_point(x, y)
-    station, lateral = projector.project(np.array([[x, y]]))
-    return float(station[0]), float(lateral[0])
+    return projector.project_near(x, y)
 
 
 def _next_lane(world: World, lane: int, visited: set[int]) -> int | None:

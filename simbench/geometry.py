@@ -187,6 +187,11 @@ def interp_float(x: float, xp: list[float], fp: list[float]) -> float:
     return result
 
 
+# Metres by which project_near's lower bounds must exceed a measured distance before a segment is skipped:
+# far above the rounding of either (coordinates of a few km carry errors of ~1e-12 m).
+PROJECTION_SLACK = 1e-6
+
+
 class PolylineProjector:
     """:func:`project_on_polyline` and :func:`interpolate_polyline` on one polyline, its segments
     computed once: the same operations element by element, so the same bits.
@@ -208,6 +213,7 @@ class PolylineProjector:
         self.seg_len_sq = seg_len**2
         self.headings = np.arctan2(seg[:, 1], seg[:, 0])  # interpolate_polyline's heading of each segment
         self._lists: tuple[list[float], ...] | None = None
+        self._bounds: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def __len__(self) -> int:
         return len(self.polyline)
@@ -257,6 +263,50 @@ class PolylineProjector:
         cross = seg_x[best] * best_ry - seg_y[best] * best_rx
         sign = 1.0 if cross > 0 else -1.0 if cross < 0 else 0.0 if cross == 0 else cross
         return station, sign * best_dist
+
+    def project_near(self, x: float, y: float) -> tuple[float, float]:
+        """:meth:`project_point`, the faster way on a long polyline: each segment's distance is bounded from
+        below by the distance to its midpoint less its half length; one segment's exact distance d bounds
+        the nearest's, so only the segments whose bound is under d (plus a margin far above rounding) are
+        measured, in order, exactly as project_point measures them (the first nearest wins, as argmin's)."""
+        if not (math.isfinite(x) and math.isfinite(y)):
+            station, lateral = self.project(np.array([[x, y]]))
+            return float(station[0]), float(lateral[0])
+        if self._bounds is None:
+            self._bounds = (
+                self.start_x + 0.5 * self.seg_x,
+                self.start_y + 0.5 * self.seg_y,
+                0.5 * np.sqrt(self.seg_x * self.seg_x + self.seg_y * self.seg_y),
+            )
+        mid_x, mid_y, half = self._bounds
+        dx, dy = mid_x - x, mid_y - y
+        bound = np.sqrt(dx * dx + dy * dy) - half
+        first = int(bound.argmin())
+        reach = self._segment(x, y, first)[0] + PROJECTION_SLACK
+        candidates = np.flatnonzero(bound <= reach).tolist()
+        best, best_dist, best_along, best_rx, best_ry = -1, math.inf, 0.0, 0.0, 0.0
+        for i in candidates:
+            dist, along, rx, ry = self._segment(x, y, i)
+            if dist < best_dist or (dist != dist and best_dist == best_dist):
+                best, best_dist, best_along, best_rx, best_ry = i, dist, along, rx, ry
+                if dist != dist:
+                    break
+        if best < 0:  # no finite distance: let the full projection decide
+            station, lateral = self.project(np.array([[x, y]]))
+            return float(station[0]), float(lateral[0])
+        _, _, seg_x, seg_y, seg_len, _, arclength, _, _ = self._as_lists()
+        station = arclength[best] + best_along * seg_len[best]
+        cross = seg_x[best] * best_ry - seg_y[best] * best_rx
+        sign = 1.0 if cross > 0 else -1.0 if cross < 0 else 0.0 if cross == 0 else cross
+        return station, sign * best_dist
+
+    def _segment(self, x: float, y: float, i: int) -> tuple[float, float, float, float]:
+        """project_point's distance, fraction along and offset from the start, for segment i."""
+        start_x, start_y, seg_x, seg_y, _, seg_len_sq, _, _, _ = self._as_lists()
+        rx, ry = x - start_x[i], y - start_y[i]
+        along = clip_float((rx * seg_x[i] + ry * seg_y[i]) / seg_len_sq[i], 0.0, 1.0)
+        gx, gy = x - (start_x[i] + along * seg_x[i]), y - (start_y[i] + along * seg_y[i])
+        return math.sqrt(gx * gx + gy * gy), along, rx, ry
 
     def interpolate(self, stations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``interpolate_polyline(polyline, stations)``."""

@@ -164,7 +164,8 @@ class Route:
 
     def station(self, xy: np.ndarray) -> float:
         """Arc length along the route of the point nearest to xy."""
-        return float(self.projector.project(np.asarray(xy)[None])[0][0])
+        xy = np.asarray(xy, dtype=float)
+        return self.projector.project_near(float(xy[0]), float(xy[1]))[0]
 
 
 @dataclass(frozen=True)

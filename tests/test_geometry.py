@@ -354,6 +354,7 @@ def test_exact_fast_paths_give_numpys_bits() -> None:
         assert fast_station.tobytes() == station.tobytes() and fast_lateral.tobytes() == lateral.tobytes()
         for k, (x, y) in enumerate(points.tolist()):
             assert np.array(projector.project_point(x, y)).tobytes() == np.array([station[k], lateral[k]]).tobytes()
+            assert np.array(projector.project_near(x, y)).tobytes() == np.array([station[k], lateral[k]]).tobytes()
         stations = np.concatenate([station, rng.uniform(-5.0, projector.arclength[-1] + 5.0, 4), projector.arclength])
         positions, headings = interpolate_polyline(line, stations)
         fast_positions, fast_headings = projector.interpolate(stations)
