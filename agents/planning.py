@@ -118,7 +118,7 @@ def current_lane(world: World) -> int:
     against the ego's heading is taken only when no lane anywhere runs its way: following one would plan a
     U-turn (a learner that drifted into the oncoming lane or off the road got backward labels so)."""
     lanes = world.lanes
-    member = np.nonzero(lanes.lane_membership(world.ego.xy[None])[0])[0]
+    member = _lanes_under(world, float(world.ego.x), float(world.ego.y))
     on_route = np.isin(member, world.route.lanes)
     if on_route.any():  # at a fork, a connector that leaves the route (a roundabout exit) is not our lane
         member = member[on_route | (lanes.types[member] != LaneType.JUNCTION)]
@@ -128,6 +128,34 @@ def current_lane(world: World) -> int:
         if lane is not None:
             return lane
     raise AssertionError("unreachable: a lane map has at least one lane")
+
+
+def _lanes_under(world: World, x: float, y: float) -> np.ndarray:
+    """``np.nonzero(world.lanes.lane_membership([[x, y]])[0])[0]``: LaneMap's tests (segment rectangles,
+    vertex discs) on the segments of the lanes whose bounding box lies within half their width of the
+    point (no other lane can contain it), element by element as lane_membership computes them."""
+    memo, lanes = _memo(world), world.lanes
+    below, above = memo.box_low - (x, y), (x, y) - memo.box_high
+    box_distance = np.hypot(
+        np.maximum(np.maximum(below[:, 0], above[:, 0]), 0.0), np.maximum(np.maximum(below[:, 1], above[:, 1]), 0.0)
+    )
+    near = np.flatnonzero(~(box_distance > 0.5 * lanes.widths + NEIGHBOUR_SLACK))
+    if not len(near):
+        return near.astype(np.int64)
+    segments = np.concatenate([memo.lane_segments[lane] for lane in near])
+    rel_x, rel_y = x - lanes.seg_start[segments, 0], y - lanes.seg_start[segments, 1]
+    dir_x, dir_y = lanes.seg_dir[segments, 0], lanes.seg_dir[segments, 1]
+    along = rel_x * dir_x + rel_y * dir_y
+    across = rel_x * dir_y - rel_y * dir_x
+    half_width = 0.5 * lanes.widths[lanes.seg_lane[segments]]
+    inside = (along >= 0) & (along <= lanes.seg_len[segments]) & (np.abs(across) <= half_width)
+    member = set(lanes.seg_lane[segments[inside]].tolist())
+    vertices = np.concatenate([memo.lane_vertices[lane] for lane in near])
+    if len(vertices):
+        gap_x, gap_y = x - lanes.vertices[vertices, 0], y - lanes.vertices[vertices, 1]
+        on_disc = np.sqrt(gap_x * gap_x + gap_y * gap_y) <= 0.5 * lanes.widths[lanes.vertex_lane[vertices]]
+        member.update(lanes.vertex_lane[vertices[on_disc]].tolist())
+    return np.array(sorted(member), dtype=np.int64)
 
 
 def _best_aligned(world: World, candidates: np.ndarray, aligned_only: bool) -> int | None:
@@ -205,6 +233,9 @@ class _EpisodeMemo:
         boxes = [(line.min(axis=0), line.max(axis=0)) for line in lanes.centerlines]
         self.box_low = np.array([low for low, _ in boxes], dtype=float).reshape(-1, 2)
         self.box_high = np.array([high for _, high in boxes], dtype=float).reshape(-1, 2)
+        # each lane's rows in LaneMap's flattened segments and vertices
+        self.lane_segments = [np.flatnonzero(lanes.seg_lane == lane) for lane in range(len(lanes))]
+        self.lane_vertices = [np.flatnonzero(lanes.vertex_lane == lane) for lane in range(len(lanes))]
 
 
 _MEMO: _EpisodeMemo | None = None

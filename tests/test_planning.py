@@ -98,3 +98,20 @@ def test_float_rollout_and_pruned_neighbours_give_the_numpy_bits(monkeypatch) ->
                     monkeypatch.undo()
                     assert fast[0].tobytes() == slow[0].tobytes() and fast[1].tobytes() == slow[1].tobytes()
             loop.apply(agent.act(observation))
+
+
+def test_lanes_under_the_ego_match_lane_membership() -> None:
+    """current_lane's membership test, on the lanes near the point only, gives LaneMap.lane_membership's lanes."""
+    import agents.planning as planning
+    from simbench.backends.highway import HighwayBackend
+    from simbench.scenario import load_scenario
+
+    rng = np.random.default_rng(0)
+    for scenario in ("highway", "merge", "roundabout", "intersection"):
+        world = HighwayBackend(load_scenario(scenario)).reset(2)
+        lanes = world.lanes
+        for _ in range(500):
+            line = lanes.centerlines[rng.integers(len(lanes))]
+            point = line[rng.integers(len(line))] + rng.normal(size=2) * rng.choice([0.5, 2.0, 5.0])
+            expected = np.nonzero(lanes.lane_membership(point[None])[0])[0]
+            assert planning._lanes_under(world, float(point[0]), float(point[1])).tobytes() == expected.tobytes()
