@@ -114,20 +114,25 @@ class LanePath:
 
 
 def current_lane(world: World) -> int:
-    """The lane under the ego centre best aligned with its heading. A lane running more than 90 degrees
-    against the ego's heading is taken only when no lane anywhere runs its way: following one would plan a
-    U-turn (a learner that drifted into the oncoming lane or off the road got backward labels so)."""
+    """The lane under the ego centre best aligned with its heading (the nearest one when off-road)."""
     lanes = world.lanes
     member = _lanes_under(world, float(world.ego.x), float(world.ego.y))
     on_route = np.isin(member, world.route.lanes)
     if on_route.any():  # at a fork, a connector that leaves the route (a roundabout exit) is not our lane
         member = member[on_route | (lanes.types[member] != LaneType.JUNCTION)]
-    everywhere = np.arange(len(lanes))
-    for candidates, aligned_only in ((member, True), (everywhere, True), (everywhere, False)):
-        lane = _best_aligned(world, candidates, aligned_only)
-        if lane is not None:
-            return lane
-    raise AssertionError("unreachable: a lane map has at least one lane")
+    candidates = member if len(member) else np.arange(len(lanes))
+    best, best_cost = int(candidates[0]), np.inf
+    x, y = float(world.ego.x), float(world.ego.y)
+    for lane in candidates:
+        projector = lanes.projector(lane)
+        station, lateral = _project(projector, x, y)
+        misalignment = abs(_wrap(projector.heading_at(station) - world.ego.heading))
+        cost = abs(lateral) + 10.0 * misalignment
+        if world.route.lanes and lane in world.route.lanes:
+            cost -= 0.5  # on overlapping junction lanes, prefer the one the route takes
+        if cost < best_cost:
+            best, best_cost = int(lane), cost
+    return best
 
 
 def _lanes_under(world: World, x: float, y: float) -> np.ndarray:
@@ -156,24 +161,6 @@ def _lanes_under(world: World, x: float, y: float) -> np.ndarray:
         on_disc = np.sqrt(gap_x * gap_x + gap_y * gap_y) <= 0.5 * lanes.widths[lanes.vertex_lane[vertices]]
         member.update(lanes.vertex_lane[vertices[on_disc]].tolist())
     return np.array(sorted(member), dtype=np.int64)
-
-
-def _best_aligned(world: World, candidates: np.ndarray, aligned_only: bool) -> int | None:
-    """The candidate with the least lateral offset plus 10 x misalignment (route lanes preferred by 0.5)."""
-    best, best_cost = None, np.inf
-    x, y = float(world.ego.x), float(world.ego.y)
-    for lane in candidates:
-        projector = world.lanes.projector(lane)
-        station, lateral = _project(projector, x, y)
-        misalignment = abs(_wrap(projector.heading_at(station) - world.ego.heading))
-        if aligned_only and misalignment > 0.5 * np.pi:
-            continue
-        cost = abs(lateral) + 10.0 * misalignment
-        if world.route.lanes and lane in world.route.lanes:
-            cost -= 0.5  # on overlapping junction lanes, prefer the one the route takes
-        if cost < best_cost:
-            best, best_cost = int(lane), cost
-    return best
 
 
 def _wrap(angle: float) -> float:

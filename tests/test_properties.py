@@ -5,12 +5,12 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from simbench.geometry import box_corners, boxes_overlap, to_world, wrap_angle
 from simbench.scoring import pdms
-from simbench.trace import Trace
+from simbench.trace import EGO_XY, EgoField, Trace
 from simbench.world import LaneMap, Route
 from tests.test_scoring import DT, Other, make_trace
 
@@ -56,6 +56,9 @@ def _random_trace(data) -> Trace:
         ox = round(data.draw(st.floats(-20.0, 60.0), label=f"x{k}"), 3)
         oy = data.draw(st.sampled_from([0.0, 4.0]), label=f"y{k}")
         ov = data.draw(st.floats(0.0, 30.0), label=f"v{k}")
+        # An agent centred exactly on the ego has no bearing (arctan2(0, 0) = 0 whatever the ego's heading), so
+        # "ahead" for TTC is not defined there and a rotation of the world may flip it: not a scoring rule.
+        assume((ox, oy) != (0.0, y0))
         others.append(Other(x=ox + ov * DT * np.arange(n), y=oy, vx=ov))
     return make_trace(x, y, heading, speeds, np.full(n, accel), np.full(n, yaw_rate), others=tuple(others))
 
@@ -77,8 +80,8 @@ def _moved(trace: Trace, rotation: float, shift: np.ndarray) -> Trace:
 
     cos, sin = np.cos(rotation), np.sin(rotation)
     ego = trace.ego.copy()
-    ego[:, :2] = points(trace.ego[:, :2])
-    ego[:, 2] = wrap_angle(trace.ego[:, 2] + rotation)
+    ego[:, EGO_XY] = points(trace.ego[:, EGO_XY])
+    ego[:, EgoField.HEADING] = wrap_angle(trace.ego[:, EgoField.HEADING] + rotation)
     velocity = trace.agent_velocity
     lanes = trace.lanes
     moved_lanes = LaneMap(
