@@ -95,3 +95,17 @@ def test_episodes_on_a_reused_loop_score_as_on_fresh_ones(tmp_path, monkeypatch)
             b["pdms"],
             b["progress_m"],
         )
+
+
+def test_an_intersection_leaves_no_idm_values_on_the_vehicle_class_the_next_scene_drives() -> None:
+    """intersection-v0 sets its jam distance and accelerations on its traffic's class: intersection-dense on
+    AggressiveVehicle, which merge-dense drives too. The next scene's reset restores highway-env's values."""
+    from highway_env.vehicle.behavior import AggressiveVehicle, IDMVehicle
+
+    from simbench.backends.highway import HighwayBackend
+
+    HighwayBackend(load_scenario("intersection-dense")).reset(0)
+    assert "DISTANCE_WANTED" in vars(AggressiveVehicle)  # what the intersection set
+    HighwayBackend(load_scenario("merge-dense")).reset(0)
+    assert not {"DISTANCE_WANTED", "COMFORT_ACC_MAX", "COMFORT_ACC_MIN"} & set(vars(AggressiveVehicle))
+    assert (IDMVehicle.DISTANCE_WANTED, IDMVehicle.COMFORT_ACC_MAX) == (10.0, 3.0)  # highway-env's own

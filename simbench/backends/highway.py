@@ -119,24 +119,42 @@ INTERSECTION_DESTINATIONS = {"left": "o3", "straight": "o2", "right": "o1"}
 ROUNDABOUT_RING = {"se", "ex", "ee", "nx", "ne", "wx", "we", "sx"}
 MAX_LANE_LENGTH = 3000.0  # long highway-env lanes (10 km) are cut to a window around the ego
 
-# intersection-v0 overwrites these IDM class attributes (of its traffic's class) on reset; restore them
-# before every reset so an episode does not depend on which scenarios ran before it in the same process,
-# and reinstall a backend's own values before it steps, so that two scenes stepped alternately in one
-# process (an intersection and a motorway) each drive with their own.
-_IDM_CLASS_DEFAULTS = {
-    name: getattr(IDMVehicle, name) for name in ("DISTANCE_WANTED", "COMFORT_ACC_MAX", "COMFORT_ACC_MIN", "TIME_WANTED")
-}
-_IDM_CLASSES = (IDMVehicle, FastIDMVehicle)
+# intersection-v0 overwrites these IDM class attributes of its traffic's class (IDMVehicle, or a subclass such
+# as AggressiveVehicle) on reset; restore every IDM class's own values before every reset so an episode does
+# not depend on which scenarios ran before it in the same process, and reinstall a backend's own values before
+# it steps, so that two scenes stepped alternately in one process (an intersection and a motorway) each drive
+# with their own.
+_IDM_CLASS_ATTRIBUTES = ("DISTANCE_WANTED", "COMFORT_ACC_MAX", "COMFORT_ACC_MIN", "TIME_WANTED")
 _idm_class_owner: list[weakref.ref | None] = [None]  # the backend whose IDM class values are installed
+IdmClassValues = dict[type, dict[str, float]]
 
 
-def _idm_class_values() -> tuple[dict[str, float], ...]:
-    return tuple({name: vars(cls)[name] for name in _IDM_CLASS_DEFAULTS if name in vars(cls)} for cls in _IDM_CLASSES)
+def _idm_classes() -> list[type]:
+    """IDMVehicle and every subclass defined so far (highway-env's, ours, a user's)."""
+    classes, todo = [], [IDMVehicle]
+    while todo:
+        cls = todo.pop()
+        classes.append(cls)
+        todo.extend(cls.__subclasses__())
+    return classes
 
 
-def _install_idm_class_values(values: tuple[dict[str, float], ...]) -> None:
-    for cls, own in zip(_IDM_CLASSES, values):
-        for name in _IDM_CLASS_DEFAULTS:
+def _idm_class_values() -> IdmClassValues:
+    """Each IDM class's own (not inherited) values of the attributes intersection-v0 sets."""
+    return {
+        cls: {name: vars(cls)[name] for name in _IDM_CLASS_ATTRIBUTES if name in vars(cls)} for cls in _idm_classes()
+    }
+
+
+_PRISTINE_IDM_VALUES = _idm_class_values()  # as highway-env defines them, before any scene reset
+
+
+def _install_idm_class_values(values: IdmClassValues) -> None:
+    for cls in _idm_classes():
+        if cls not in _PRISTINE_IDM_VALUES:  # defined after this module: as it was when first seen
+            _PRISTINE_IDM_VALUES[cls] = _idm_class_values()[cls]
+        own = values.get(cls, _PRISTINE_IDM_VALUES[cls])
+        for name in _IDM_CLASS_ATTRIBUTES:
             if name in own:
                 setattr(cls, name, own[name])
             elif name in vars(cls):  # a subclass that inherits the value
@@ -269,7 +287,7 @@ class HighwayBackend:
 
     # -- episode -----------------------------------------------------------------------------
     def reset(self, seed: int) -> World:
-        _install_idm_class_values((_IDM_CLASS_DEFAULTS, {}))
+        _install_idm_class_values(_PRISTINE_IDM_VALUES)
         rng = np.random.default_rng(seed)
         command = self.spec.command
         if command == "random":
