@@ -1,5 +1,5 @@
 name: intersection-dense
-description: "Hard suite: the unprotected crossing at rush hour; aggressive priority traffic arrives almost every second from every arm (highway-env intersection-v0)."
+description: "The unprotected crossing at rush hour; aggressive priority traffic arrives almost every second from every arm (highway-env intersection-v0)."
 backend: highway
 map: intersection
 duration_s: 15

@@ -1,5 +1,5 @@
 name: merge-dense
-description: "Hard suite: a busy on-ramp merge; a dense stream of aggressive ramp vehicles cuts in around the ego while main-road traffic keeps the ego boxed in (highway-env merge)."
+description: "A busy on-ramp merge; a dense stream of aggressive ramp vehicles cuts in around the ego while main-road traffic keeps the ego boxed in (highway-env merge)."
 backend: highway
 map: merge
 duration_s: 18

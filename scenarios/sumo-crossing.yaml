@@ -1,5 +1,5 @@
 name: sumo-crossing
-description: "Hard suite: unsignalized four-way crossing; the ego comes from the side road and must find a gap in busy main-road traffic that does not yield; the command (random per seed) says left, straight or right (SUMO)."
+description: "Unsignalized four-way crossing; the ego comes from the side road and must find a gap in busy main-road traffic that does not yield; the command (random per seed) says left, straight or right (SUMO)."
 backend: sumo
 map: sumo-crossing
 duration_s: 20

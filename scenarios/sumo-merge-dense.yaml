@@ -1,5 +1,5 @@
 name: sumo-merge-dense
-description: "Hard suite: the SUMO on-ramp merge in heavy traffic; the ego must merge from a busy ramp into a two-lane highway carrying 1,600 vehicles per hour per lane, without cutting anyone off (SUMO)."
+description: "The SUMO on-ramp merge in heavy traffic; the ego must merge from a busy ramp into a two-lane highway carrying 1,600 vehicles per hour per lane, without cutting anyone off (SUMO)."
 backend: sumo
 map: sumo-merge
 duration_s: 20
