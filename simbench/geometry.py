@@ -129,14 +129,20 @@ def project_on_polyline(points: np.ndarray, polyline: np.ndarray) -> tuple[np.nd
 
 def interpolate_polyline(polyline: np.ndarray, stations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Positions [N, 2] and headings [N] at arc-length stations (clamped, extrapolated linearly past the end)."""
-    arclength = polyline_arclength(polyline)
+    positions, _, seg = _interpolate(polyline, polyline_arclength(polyline), stations)
+    return positions, np.arctan2(seg[..., 1], seg[..., 0])
+
+
+def _interpolate(
+    polyline: np.ndarray, arclength: np.ndarray, stations: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions at the stations, and the index and vector of the segment each lies on."""
     stations = np.asarray(stations, dtype=float)
     index = np.clip(np.searchsorted(arclength, stations, side="right") - 1, 0, len(polyline) - 2)
     seg = polyline[index + 1] - polyline[index]
     seg_len = np.maximum(arclength[index + 1] - arclength[index], 1e-9)
     fraction = (stations - arclength[index]) / seg_len
-    positions = polyline[index] + fraction[..., None] * seg
-    return positions, np.arctan2(seg[..., 1], seg[..., 0])
+    return polyline[index] + fraction[..., None] * seg, index, seg
 
 
 # -- exact fast paths ------------------------------------------------------------------------------
@@ -309,14 +315,8 @@ class PolylineProjector:
         return math.sqrt(gx * gx + gy * gy), along, rx, ry
 
     def interpolate(self, stations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``interpolate_polyline(polyline, stations)``."""
-        arclength, polyline = self.arclength, self.polyline
-        stations = np.asarray(stations, dtype=float)
-        index = np.clip(np.searchsorted(arclength, stations, side="right") - 1, 0, len(polyline) - 2)
-        seg = polyline[index + 1] - polyline[index]
-        seg_len = np.maximum(arclength[index + 1] - arclength[index], 1e-9)
-        fraction = (stations - arclength[index]) / seg_len
-        positions = polyline[index] + fraction[..., None] * seg
+        """``interpolate_polyline(polyline, stations)``, its headings looked up."""
+        positions, index, _ = _interpolate(self.polyline, self.arclength, stations)
         return positions, self.headings[index]
 
     def segment_at(self, station: float) -> int:
