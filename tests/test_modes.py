@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import yaml
@@ -16,7 +18,7 @@ from simbench.errors import UserError
 from simbench.runner import EpisodeRunner, Job, run_episode, trace_path
 from simbench.scenario import load_scenario
 from simbench.scoring import score_trace
-from simbench.scoring.open_loop import score_plan
+from simbench.scoring.open_loop import score_open_loop, score_plan, score_plans
 from simbench.trace import PLAN_FIELDS, STEP_FIELDS, Trace
 from simbench.world import AgentKind, Agents, Command, EgoState, Route, World
 
@@ -146,3 +148,24 @@ def test_one_plan_against_a_hand_made_log():
     assert 0.0 < standing.ep < 0.5  # braking from 10 m/s still covers ~11 m of the expert's 40
     blocked = _log(other_x=35.0, other_speed=0.0)  # the plan's pose at 2 s (x = 30) overlaps it
     assert score_plan(blocked, 0, expert, expert).plan_collision == 1.0
+
+
+def test_open_loop_extended_comfort_is_per_pair_of_consecutive_plans():
+    """Nine plans 0.5 s apart on an 8 s log; the expert cruises, the agent too, but plan 3 brakes at 2 m/s2.
+    Each plan is driven from the logged state, so only the two pairs with plan 3 disagree."""
+    log = _log(other_x=500.0, other_speed=0.0, frames=81)
+    log.plan_steps = np.arange(0, 45, 5)
+    log.plan_poses = np.stack([straight_plan(10.0).poses] * len(log.plan_steps))
+    t = np.arange(1, 9) * 0.5
+    braking = np.stack([10.0 * t - t**2, np.zeros(8), np.zeros(8)], -1)
+    trace = dataclasses.replace(log, plan_poses=np.where(np.arange(9)[:, None, None] == 3, braking, log.plan_poses))
+    trace.plan_latency_ms = np.zeros(9)
+    plans = score_plans(trace, log)
+    assert [p.ec for p in plans] == [None, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0]
+    first = plans[0]  # no previous plan: EPDMS without EC, over the weights 5 + 5 + 2 + 2
+    weighted = 5 * first.ttc + 5 * first.ep + 2 * first.lane_keeping + 2 * first.comfort
+    assert first.epdms == pytest.approx(first.nc * first.dac * first.tlc * weighted / 14)
+    assert plans[3].epdms < plans[3].pdms  # its EC of 0 costs it 2 of 16
+    episode = score_open_loop(trace, log, plans)
+    assert episode.ec == pytest.approx(6 / 8)  # the per-plan mean, over the plans that have a pair
+    assert episode.epdms == pytest.approx(np.mean([p.epdms for p in plans]))

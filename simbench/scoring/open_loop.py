@@ -12,8 +12,12 @@ stood, and sees what it saw. Each of the agent's 4 s plans is then
   logged boxes at those times (the open-loop columns of nuScenes-style papers; the teacher's training
   metric in agents/distilldrive/train.py).
 
-The episode's score is the mean over its plans (a collision or off-road flag: whether any plan has one).
-EC is the episode's share of consecutive plans that agree, as in closed loop.
+Each plan also gets NAVSIM v2's two-frame extended comfort against the plan made one replanning step before
+it, both rollouts compared over the time they share (simbench.scoring.extended.two_frame_extended_comfort):
+1 or 0, none for the first plan, whose EPDMS then leaves EC and its weight out, as NAVSIM's does.
+
+The episode's score is the mean over its plans (a collision or off-road flag: whether any plan has one); its
+EC is the mean over the plans that have one.
 """
 
 from __future__ import annotations
@@ -76,12 +80,20 @@ def hits_logged_boxes(log: Trace, step: int, poses: np.ndarray) -> bool:
     return bool((log.agent_valid[later] & boxes_overlap(ego[:, None], others)).any())
 
 
-def score_plan(log: Trace, step: int, poses: np.ndarray, expert_poses: np.ndarray) -> EpisodeScore:
-    """One plan made at `step` of the log, scored against the log and the expert's plan of that step."""
-    steps = min(int(round(PLAN_STEPS * PLAN_DT / log.dt)), len(log) - 1 - step)
+def horizon(log: Trace, step: int) -> int:
+    """How many steps a plan made at `step` is driven: its 4 s, or what is left of the log."""
+    return min(int(round(PLAN_STEPS * PLAN_DT / log.dt)), len(log) - 1 - step)
+
+
+def score_plan(
+    log: Trace, step: int, poses: np.ndarray, expert_poses: np.ndarray, states: np.ndarray | None = None
+) -> EpisodeScore:
+    """One plan made at `step` of the log, scored against the log and the expert's plan of that step;
+    `states`: its rollout, if already driven."""
+    steps = horizon(log, step)
     scene = log.window(step, step + steps + 1)
     expert = dataclasses.replace(scene, ego=rollout(log, step, expert_poses, steps))
-    planned = dataclasses.replace(scene, ego=rollout(log, step, poses, steps))
+    planned = dataclasses.replace(scene, ego=rollout(log, step, poses, steps) if states is None else states)
     score = score_trace(planned, progress_along_route(expert))
     if score.ttc_violation_s is not None:  # from the episode's start, as in closed loop
         score.ttc_violation_s += float(log.t[step] - log.t[0])
@@ -96,20 +108,38 @@ def _mean(values: list[float | None]) -> float | None:
     return float(np.mean(known)) if known else None
 
 
-def score_open_loop(trace: Trace, log: Trace) -> EpisodeScore:
-    """Score an open-loop episode (`trace`: the log's Worlds with the agent's plans) against the log it moved
-    along (with the expert's plans). A failed episode scores 0 with its reason, as in closed loop."""
-    if trace.meta.get("failure"):
-        return score_trace(trace, None)
+def expert_plans(trace: Trace, log: Trace) -> np.ndarray:
+    """[K, 8, 3]: the log's own plan at the step of each of the open-loop episode's plans (ego frame)."""
     expert = dict(zip(log.plan_steps.tolist(), log.plan_poses))
     steps = trace.plan_steps.tolist()
     if not steps or any(step not in expert for step in steps):
         raise ValueError("the open-loop episode's plans are not at the log's planning steps")
-    plans = [score_plan(log, step, poses, expert[step]) for step, poses in zip(steps, trace.plan_poses)]
-    ec = extended.extended_comfort(trace)
-    for plan in plans:
-        plan.ec = ec
+    return np.stack([expert[step] for step in steps])
+
+
+def score_plans(trace: Trace, log: Trace) -> list[EpisodeScore]:
+    """Every plan of an open-loop episode scored on its own, with its two-frame EC against the plan before."""
+    steps = trace.plan_steps.tolist()
+    rollouts = [rollout(log, step, poses, horizon(log, step)) for step, poses in zip(steps, trace.plan_poses)]
+    plans = [
+        score_plan(log, step, poses, expert, states)
+        for step, poses, expert, states in zip(steps, trace.plan_poses, expert_plans(trace, log), rollouts)
+    ]
+    for k, plan in enumerate(plans):  # replaces score_trace's EC, which compares a rollout's own plans: none
+        plan.ec = None
+        if k:
+            plan.ec = extended.two_frame_extended_comfort(rollouts[k - 1], rollouts[k], steps[k] - steps[k - 1], log.dt)
         plan.epdms = extended_pdms(plan)
+    return plans
+
+
+def score_open_loop(trace: Trace, log: Trace, plans: list[EpisodeScore] | None = None) -> EpisodeScore:
+    """Score an open-loop episode (`trace`: the log's Worlds with the agent's plans) against the log it moved
+    along (with the expert's plans): the means of ``plans`` (:func:`score_plans`, computed if not given).
+    A failed episode scores 0 with its reason, as in closed loop."""
+    if trace.meta.get("failure"):
+        return score_trace(trace, None)
+    plans = score_plans(trace, log) if plans is None else plans
     score = EpisodeScore(
         **{name: _mean([getattr(p, name) for p in plans]) for name in MEAN_FIELDS},
         **{name: any(getattr(p, name) for p in plans) for name in ANY_FIELDS},
