@@ -6,6 +6,7 @@ import json
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -22,6 +23,31 @@ app = typer.Typer(
 def _fail(message: str) -> None:
     typer.secho(f"error: {message}", fg=typer.colors.RED, err=True)
     raise typer.Exit(code=2)
+
+
+def _mode_option() -> Any:
+    return typer.Option(
+        "closed-loop", help="closed-loop: the ego drives | open-loop: moved along the reference log, each plan scored."
+    )
+
+
+def _traffic_option() -> Any:
+    return typer.Option(
+        None,
+        help="reactive: the simulator's traffic | replay: the reference planner's log of the scenario and seed. "
+        "Default: reactive in closed loop, replay in open loop.",
+    )
+
+
+def _agent_setting(agent: str, mode: str, traffic: str | None) -> tuple[str, str]:
+    """The (mode, traffic) that an agent is asked to run in, checked: a setting that exists, an agent that
+    can be built, and one that plans where open loop needs plans (UserError otherwise)."""
+    from simbench.agent import check_agent
+    from simbench.modes import resolve_setting
+
+    mode, traffic = resolve_setting(mode, traffic)
+    check_agent(agent, mode)
+    return mode, traffic
 
 
 @app.command("list")
@@ -51,14 +77,8 @@ def run(
     plan_timeout: float = typer.Option(
         10.0, min=0.0, help="Seconds one act() may take; a slower plan fails its episode ('timeout'). 0: no limit."
     ),
-    mode: str = typer.Option(
-        "closed-loop", help="closed-loop: the ego drives | open-loop: moved along the reference log, each plan scored."
-    ),
-    traffic: str | None = typer.Option(
-        None,
-        help="reactive: the simulator's traffic | replay: the reference planner's log of the scenario and seed. "
-        "Default: reactive in closed loop, replay in open loop.",
-    ),
+    mode: str = _mode_option(),
+    traffic: str | None = _traffic_option(),
     resume: bool = typer.Option(
         False, "--resume", help="Skip episodes (agent, scenario, seed, mode, traffic) already in --out."
     ),
@@ -73,11 +93,9 @@ def run(
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from simbench.agent import check_agent
     from simbench.backends import check_spec
     from simbench.executors import EXECUTORS, iter_results
     from simbench.leaderboard import build_leaderboard, repair_results
-    from simbench.modes import resolve_setting
     from simbench.runner import Job, job_key
     from simbench.scenario import load_scenario
 
@@ -87,8 +105,7 @@ def run(
         _fail("--address is for --executor ray")
     console = Console(stderr=True, width=None if sys.stderr.isatty() else 160)
     try:
-        mode, traffic = resolve_setting(mode, traffic)
-        check_agent(agent, mode)
+        mode, traffic = _agent_setting(agent, mode, traffic)
         specs = [load_scenario(s) for s in scenario]
         for spec in specs:
             check_spec(spec)
@@ -276,13 +293,17 @@ def render(
     agent: str | None = typer.Option(None, "--agent", "-a", help="Play this agent first (with --scenario)."),
     scenario: str | None = typer.Option(None, "--scenario", "-s", help="Scenario name or YAML path."),
     seed: int = typer.Option(0, min=0, help="Episode seed (with --agent)."),
+    mode: str = _mode_option(),
+    traffic: str | None = _traffic_option(),
     every: int = typer.Option(2, min=1, help="Keep every n-th 10 Hz step (2: 5 frames/s)."),
     size: int = typer.Option(512, min=128, help="Frame width and height in pixels."),
 ) -> None:
     """Animate an episode: top-down view around the ego with the plan, its modes and the episode's scores.
 
-    Either --trace FILE (no simulation is run) or --agent A --scenario S [--seed K] (plays the episode, then
-    draws its trace)."""
+    Either --trace FILE (no simulation is run; the trace knows its setting) or --agent A --scenario S
+    [--seed K] [--mode M] [--traffic T] (plays the episode in that setting, as run does, then draws its
+    trace). In open loop the ego is the log's, drawn with the expert's plan beside the agent's."""
+    from simbench.modes import CLOSED_LOOP
     from simbench.render import RenderConfig, check_output, load_trace, render_trace
 
     by_trace = trace is not None and agent is None and scenario is None
@@ -291,29 +312,30 @@ def render(
         check_output(out)
         if not (by_trace or (trace is None and agent and scenario)):
             raise UserError("give either --trace FILE, or --agent and --scenario")
+        if by_trace and (mode != CLOSED_LOOP or traffic is not None):
+            raise UserError("--mode and --traffic go with --agent: a saved trace was played in its own setting")
         frames = (
             render_trace(load_trace(trace), out, config)
             if by_trace
-            else _render_episode(agent, scenario, seed, out, config)
+            else _render_episode(agent, scenario, seed, _agent_setting(agent, mode, traffic), out, config)
         )
     except UserError as error:
         _fail(str(error))
     typer.echo(f"wrote {out} ({frames} frames)")
 
 
-def _render_episode(agent: str, scenario: str, seed: int, out: Path, config) -> int:
+def _render_episode(agent: str, scenario: str, seed: int, setting: tuple[str, str], out: Path, config) -> int:
     import tempfile
 
-    from simbench.agent import check_agent
     from simbench.render import load_trace, render_trace
     from simbench.runner import Job, run_episode, trace_path
     from simbench.scenario import load_scenario
 
-    check_agent(agent)
+    job = Job(agent, scenario, seed, *setting)
     spec = load_scenario(scenario)
     with tempfile.TemporaryDirectory(prefix="simbench-render-") as folder:
-        record = run_episode(Job(agent, scenario, seed), save_traces=folder)
-        path = trace_path(folder, agent, spec.name, seed)
+        record = run_episode(job, save_traces=folder)
+        path = trace_path(folder, job.agent, spec.name, job.seed, job.mode, job.traffic)
         if not path.exists():
             raise UserError(f"the episode produced no trace: {record.get('failure')}")
         return render_trace(load_trace(path), out, config)

@@ -7,6 +7,10 @@ planner's other modes.  Mode opacity follows a weight per mode: the recorded sco
 they all lie in [0, 1] (probabilities, or PDM-Closed's per-proposal PDMS), otherwise softmax(scores);
 opacity grows with weight / max weight.  An overlay gives time, speed, the episode's score terms and
 its termination reason; a collision (the ego box touching another box) is marked on its frames.
+
+Every evaluation setting draws the same way: with replayed traffic the other agents are the log's; in
+open loop the ego is the log's (the reference planner's) and the plan in force is the agent's, drawn
+beside the expert's plan of that step, and the panel adds that plan's own scores.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ import numpy as np
 
 from simbench.errors import UserError, make_folder
 from simbench.geometry import box_corners, boxes_overlap, to_local, to_world
+from simbench.modes import CLOSED_LOOP, OPEN_LOOP, REPLAY, setting_of
 from simbench.trace import EGO_XY, EgoField, Trace
 from simbench.world import AgentKind, Signal
 
@@ -36,11 +41,13 @@ PEDESTRIAN = (240, 110, 240)
 STATIC = (200, 150, 60)
 EGO = (255, 255, 255)
 PLAN = (255, 220, 0)
+EXPERT_PLAN = (90, 230, 120)
 MODE = (255, 150, 40)
 COLLISION = (255, 40, 40)
 SIGNAL_COLOURS = {Signal.GREEN: (40, 220, 60), Signal.YELLOW: (250, 210, 0), Signal.RED: (255, 40, 40)}
 TEXT = (255, 255, 255)
 FONT = cv2.FONT_HERSHEY_SIMPLEX
+SETTING_NOTES = {(CLOSED_LOOP, REPLAY): ", replayed traffic", (OPEN_LOOP, REPLAY): ", open loop: the ego is the log's"}
 SCORE_TERMS = (("NC", "nc"), ("DAC", "dac"), ("TTC", "ttc"), ("C", "comfort"), ("EP", "ep"), ("TLC", "tlc"))
 
 
@@ -70,9 +77,12 @@ def mode_weights(scores: np.ndarray) -> np.ndarray:
 
 def episode_scores(trace: Trace) -> dict[str, Any]:
     """The episode's score record: stored by the runner in the trace, else recomputed post hoc (EP needs the
-    reference planner's cached progress; without it EP and PDMS are unknown, shown as '-')."""
+    reference planner's cached progress; without it EP and PDMS are unknown, shown as '-'). An open-loop
+    trace's scores are those of its plans against the log: without the stored ones, all are unknown."""
     if "score" in trace.meta:
         return trace.meta["score"]
+    if setting_of(trace.meta)[0] == OPEN_LOOP:
+        return {}
     from simbench.runner import cached_reference_progress
     from simbench.scoring import score_trace
 
@@ -181,9 +191,13 @@ class FrameRenderer:
         if self._touching[step].any():
             cv2.polylines(image, [corners], True, COLLISION, 3, cv2.LINE_AA, shift=4)
 
+    def _plan_in_force(self, step: int) -> int:
+        """The index of the plan the ego follows at `step` (-1 before the first)."""
+        return int(np.searchsorted(self.trace.plan_steps, step, side="right")) - 1
+
     def _plan(self, image: np.ndarray, step: int) -> None:
         trace = self.trace
-        k = int(np.searchsorted(trace.plan_steps, step, side="right")) - 1
+        k = self._plan_in_force(step)
         if k < 0:
             return
         origin = trace.ego[trace.plan_steps[k]]
@@ -203,6 +217,8 @@ class FrameRenderer:
                 self._blend(
                     image, lambda layer, p=path(modes): cv2.polylines(layer, [p], False, MODE, 2, cv2.LINE_AA, 4), alpha
                 )
+        if trace.plan_expert_poses is not None:  # open loop: the logged expert's plan, wider, under the agent's
+            cv2.polylines(image, [path(trace.plan_expert_poses[k])], False, EXPERT_PLAN, 6, cv2.LINE_AA, shift=4)
         chosen = path(trace.plan_poses[k])
         cv2.polylines(image, [chosen], False, PLAN, 2, cv2.LINE_AA, shift=4)
         for point in chosen[1:]:
@@ -211,12 +227,15 @@ class FrameRenderer:
     def _overlay(self, image: np.ndarray, step: int) -> None:
         trace, s, size = self.trace, self.scores, self.config.size
         meta = trace.meta
+        setting = setting_of(meta)
         lines = [
-            f"{meta.get('agent', '?')} on {meta.get('scenario', '?')}, seed {meta.get('seed', '?')}",
+            f"{meta.get('agent', '?')} on {meta.get('scenario', '?')}, seed {meta.get('seed', '?')}"
+            + SETTING_NOTES.get(setting, ""),
             f"t {trace.t[step] - trace.t[0]:5.1f} s   speed {trace.ego[step, EgoField.SPEED]:5.1f} m/s",
             "   ".join(f"{label} {_fmt(s.get(key))}" for label, key in SCORE_TERMS) + f"   PDMS {_fmt(s.get('pdms'))}",
-            f"(whole-episode scores)   end: {meta.get('termination') or '-'}"
-            + (f" ({meta['failure']})" if meta.get("failure") else ""),
+            f"({'means over the plans' if setting[0] == OPEN_LOOP else 'whole-episode scores'})   "
+            f"end: {meta.get('termination') or '-'}" + (f" ({meta['failure']})" if meta.get("failure") else ""),
+            *self._plan_scores(step),
         ]
         panel_h = 18 * len(lines) + 8
         self._blend(image, lambda layer: cv2.rectangle(layer, (0, 0), (size, panel_h), (0, 0, 0), -1), 0.6)
@@ -225,6 +244,20 @@ class FrameRenderer:
         if self._touching[step].any():
             cv2.putText(image, "COLLISION", (size - 150, panel_h + 26), FONT, 0.8, COLLISION, 2, cv2.LINE_AA)
         self._legend(image)
+
+    def _plan_scores(self, step: int) -> list[str]:
+        """The panel's lines on the plan in force, from an open-loop trace's stored per-plan scores."""
+        table, k = self.trace.meta.get("plan_scores"), self._plan_in_force(step)
+        if not table or k < 0:
+            return []
+        plan = {name: values[k] for name, values in table.items()}
+        l2 = "/".join(_fmt(plan.get(f"l2_{h}s")) for h in (1, 2, 3))
+        hits = {None: "-", 0.0: "no"}.get(plan.get("plan_collision"), "yes")
+        return [
+            f"plan {k + 1}, expert in green: PDMS {_fmt(plan.get('pdms'))}  EPDMS {_fmt(plan.get('epdms'))}  "
+            f"EP {_fmt(plan.get('ep'))}  EC {_fmt(plan.get('ec'))}",
+            f"L2 to it at 1/2/3 s {l2} m   poses on a logged box: {hits}",
+        ]
 
     def _legend(self, image: np.ndarray) -> None:
         size = self.config.size

@@ -34,7 +34,8 @@ from simbench.errors import UserError
 from simbench.modes import CLOSED_LOOP, DEFAULT_SETTING, OPEN_LOOP, REACTIVE, REPLAY, resolve_setting, setting_of
 from simbench.observe import BevConfig, BevRenderer, StructuredObserver, ego_status
 from simbench.scenario import ScenarioSpec, load_scenario
-from simbench.scoring import classify_collisions, score_open_loop, score_trace
+from simbench.scoring import classify_collisions, score_trace
+from simbench.scoring.open_loop import expert_plans, plan_score_table, score_open_loop, score_plans
 from simbench.trace import EGO_FIELDS, Trace
 from simbench.world import World
 
@@ -487,7 +488,11 @@ def run_episode(
     if trace is None:
         return failure_record(job, failure, time.perf_counter() - started, spec.name)
     if job.mode == OPEN_LOOP:
-        score = score_open_loop(trace, log)
+        plans = None if trace.meta.get("failure") else score_plans(trace, log)
+        score = score_open_loop(trace, log, plans)
+        if plans is not None:  # for the renderer: the expert's plans beside the agent's, and each plan's scores
+            trace.plan_expert_poses = expert_plans(trace, log)
+            trace.meta["plan_scores"] = plan_score_table(plans)
     else:
         if job.agent == REFERENCE_AGENT and job.traffic == REACTIVE and not trace.meta.get("failure"):
             _store_reference(spec, job.seed, trace)

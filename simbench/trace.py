@@ -71,6 +71,7 @@ class Trace:
     plan_modes: np.ndarray | None = None  # [K, M, 8, 3]
     plan_mode_scores: np.ndarray | None = None  # [K, M]
     plan_latency_ms: np.ndarray = field(default_factory=lambda: np.zeros(0))  # [K]
+    plan_expert_poses: np.ndarray | None = None  # [K, 8, 3] open loop: the log's own plan at each plan's step
 
     def __len__(self) -> int:
         return len(self.t)
@@ -150,6 +151,8 @@ class Trace:
         arrays: dict[str, np.ndarray] = {name: getattr(self, name) for name in STEP_FIELDS + PLAN_FIELDS}
         if self.plan_modes is not None:
             arrays["plan_modes"], arrays["plan_mode_scores"] = self.plan_modes, self.plan_mode_scores
+        if self.plan_expert_poses is not None:
+            arrays["plan_expert_poses"] = self.plan_expert_poses
         arrays["lane_points"] = np.concatenate(lanes.centerlines)
         arrays["lane_offsets"] = np.cumsum([0] + [len(c) for c in lanes.centerlines])
         arrays["lane_widths"], arrays["lane_types"], arrays["lane_speed_limits"] = (

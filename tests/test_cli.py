@@ -120,8 +120,11 @@ def test_help_is_fast():
         (["--agent", "ppo", "--mode", "open-loop"], "returns controls, not plans"),
     ],
 )
-def test_a_setting_mistake_exits_2(args, message):
-    result = simbench("run", "--agent", "idm", "--scenario", "merge", *args)
+@pytest.mark.parametrize("command", ["run", "render"])
+def test_a_setting_mistake_exits_2(command, args, message, tmp_path):
+    """render plays an episode in the setting that run would: the same options, refused the same way."""
+    out = ["--out", str(tmp_path / "ep.gif")] if command == "render" else []
+    result = simbench(command, "--agent", "idm", "--scenario", "merge", *out, *args)
     assert result.returncode == 2 and message in result.stderr
     assert "Traceback" not in result.stderr
 

@@ -55,6 +55,7 @@ MEAN_FIELDS = (
     "plan_collision",
 )
 ANY_FIELDS = ("any_collision", "at_fault_collision", "off_road")
+PLAN_SCORE_FIELDS = ("pdms", "epdms", "ec", "ep", "l2_1s", "l2_2s", "l2_3s", "plan_collision")  # kept per plan
 
 
 def rollout(log: Trace, step: int, poses: np.ndarray, steps: int) -> np.ndarray:
@@ -131,6 +132,11 @@ def score_plans(trace: Trace, log: Trace) -> list[EpisodeScore]:
             plan.ec = extended.two_frame_extended_comfort(rollouts[k - 1], rollouts[k], steps[k] - steps[k - 1], log.dt)
         plan.epdms = extended_pdms(plan)
     return plans
+
+
+def plan_score_table(plans: list[EpisodeScore]) -> dict[str, list[float | None]]:
+    """The PLAN_SCORE_FIELDS of every plan, one list per field (what a saved open-loop trace keeps)."""
+    return {name: [getattr(plan, name) for plan in plans] for name in PLAN_SCORE_FIELDS}
 
 
 def score_open_loop(trace: Trace, log: Trace, plans: list[EpisodeScore] | None = None) -> EpisodeScore:
