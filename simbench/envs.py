@@ -5,6 +5,8 @@ uint8 raster), ``bev+status`` (what the student sees: a Dict of the raster, the 
 status and the command) or ``dict`` (all of it).  Action ``trajectory`` (8 poses x (x, y, heading)
 in the ego frame, followed by the tracker) or ``control`` (acceleration, steering,
 held for one replanning period).  One env step is one replanning period.
+``traffic="replay"`` replaces the simulator's traffic with the reference planner's log of the seed
+(simbench.modes); open loop is refused (OPEN_LOOP_REFUSAL says why).
 
 Reward (dense, from the scorer's terms, per step):
     r = NC * DAC * (5 * progress + 5 * ttc_ok + 2 * comfortable) / 12
@@ -22,8 +24,11 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from simbench.backends.replay import ReplayBackend
 from simbench.control import PLAN_STEPS, Control, Plan
+from simbench.errors import UserError
 from simbench.geometry import box_corners
+from simbench.modes import CLOSED_LOOP, OPEN_LOOP, REACTIVE, REPLAY, resolve_setting
 from simbench.observe.bev import CHANNELS, BevConfig
 from simbench.observe.structured import (
     AGENT_FEATURES,
@@ -32,7 +37,7 @@ from simbench.observe.structured import (
     StructuredConfig,
     StructuredObservation,
 )
-from simbench.runner import ClosedLoop, reference_progress
+from simbench.runner import ClosedLoop, reference_log, reference_progress
 from simbench.scenario import builtin_scenarios, load_scenario
 from simbench.scoring.collisions import bearing_from_ego
 from simbench.scoring.pdms import (
@@ -54,6 +59,12 @@ _INPUTS = {  # what the loop builds for each observation mode
     "dict": frozenset({"structured", "bev", "status"}),
 }
 ACTIONS = ("trajectory", "control")
+OPEN_LOOP_REFUSAL = (
+    "open loop does not fit a Gymnasium env: it moves the ego along the recorded episode whatever the action, "
+    "so no action changes the next observation and a policy never meets the states its own actions lead to. "
+    "Score a policy's plans in open loop with `simbench run --mode open-loop` (an agent that returns plans); "
+    "here, use closed loop with traffic='reactive' or traffic='replay'"
+)
 
 
 def structured_space(config: StructuredConfig = StructuredConfig()) -> spaces.Dict:
@@ -95,14 +106,25 @@ class SimbenchEnv(gym.Env):
         action: str = "trajectory",
         score: bool = True,
         bev: BevConfig = BevConfig(),
+        traffic: str = REACTIVE,
+        mode: str = CLOSED_LOOP,
     ) -> None:
         """score: put the episode's score (the leaderboard's dict: PDMS and its terms) into the last step's
         info["score"]; EP needs the reference planner's run on the seed, played once per seed and cached.
-        bev: the raster's size and resolution (the shipped student's: ``StudentAgent().bev_config``)."""
+        bev: the raster's size and resolution (the shipped student's: ``StudentAgent().bev_config``).
+        traffic: "reactive" (the simulator's) or "replay" (the reference planner's log of each seed, played
+        once per seed and cached: the other agents and signals follow it whatever the ego does).
+        mode: "closed-loop" only; open loop is refused (OPEN_LOOP_REFUSAL)."""
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
         if action not in ACTIONS:
             raise ValueError(f"action must be one of {ACTIONS}, got {action!r}")
+        if mode == OPEN_LOOP:
+            raise ValueError(OPEN_LOOP_REFUSAL)
+        try:
+            self.mode, self.traffic = resolve_setting(mode, traffic)
+        except UserError as error:
+            raise ValueError(str(error)) from None
         self.scenario = load_scenario(scenario)
         self.observation_mode, self.action_mode, self.score = observation, action, score
         self.loop = ClosedLoop(self.scenario, _INPUTS[observation], bev)
@@ -144,6 +166,8 @@ class SimbenchEnv(gym.Env):
         if seed is None:
             seed = int(self.np_random.integers(2**31 - 1))
         self._seed = seed
+        if self.traffic == REPLAY:
+            self.loop.use_replay(ReplayBackend(self.scenario, reference_log(self.scenario, seed)))
         world = self.loop.reset(seed)
         self._station = world.route.station(world.ego.xy)
         return self._observation(), {"seed": seed}
@@ -160,7 +184,7 @@ class SimbenchEnv(gym.Env):
         if off_road and not self.loop.done:
             self.loop.termination = "off_road"  # the env ends the episode there; so does its trace
         terminated = self.loop.termination in ("at_fault_collision", "route_completed", "failure", "off_road")
-        truncated = self.loop.termination == "time_limit"
+        truncated = self.loop.termination in ("time_limit", "log_end")  # replay: the log ran out first
         info: dict[str, Any] = {"termination": self.loop.termination}
         if self.score and (terminated or truncated):
             info["score"] = self._episode_score()

@@ -172,6 +172,13 @@ class ClosedLoop:
         # Data collection injects noise into the executed control to record recoveries (None: clean).
         self.control_noise: Callable[[Control], Control] | None = None
 
+    def use_replay(self, replay: ReplayBackend) -> None:
+        """Take the next episode's Worlds from ``replay``: a log is one seed's, so a loop that plays several
+        seeds (the Gymnasium env) swaps it before each reset. A simulator the loop held is released."""
+        if self.replay is None:
+            self.close()
+        self.replay = self.backend = replay
+
     def reset(self, seed: int) -> World:
         if self.replay is None:  # a replay holds no simulator
             _claim_simulator(self)

@@ -10,6 +10,8 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from simbench.envs import OBSERVATIONS, SimbenchEnv, register_envs
 from simbench.observe.bev import BevConfig
+from simbench.runner import reference_log
+from simbench.scenario import load_scenario
 
 
 def test_one_env_per_scenario():
@@ -72,3 +74,47 @@ def test_the_last_step_carries_the_episode_score_and_close_releases_the_simulato
     assert env.loop.backend is not None
     env.close()
     assert env.loop.backend is None
+
+
+SHORT = "tests/data/merge-short.yaml"
+
+
+def _play(env: SimbenchEnv, seed: int, accel: float) -> tuple[list, list[float], dict]:
+    """One episode at a constant acceleration: (observations, rewards, the last step's info)."""
+    observation, _ = env.reset(seed=seed)
+    observations, rewards, done = [observation], [], False
+    while not done:
+        observation, reward, terminated, truncated, info = env.step(np.array([accel, 0.0], np.float32))
+        observations.append(observation)
+        rewards.append(reward)
+        done = terminated or truncated
+    return observations, rewards, info
+
+
+def test_replay_traffic_follows_the_log_whatever_the_ego_does(tmp_path, monkeypatch):
+    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path))
+    env = gym.make("simbench/Merge-v0", traffic="replay").unwrapped  # the registered ids take it too
+    assert env.traffic == "replay"
+    env = SimbenchEnv(SHORT, action="control", traffic="replay")
+    first, rewards, info = _play(env, 0, 1.0)
+    again, rewards_again, _ = _play(env, 0, 1.0)  # reset(seed=...) replays the same log: the same episode
+    for a, b in zip(first, again, strict=True):
+        np.testing.assert_array_equal(a["agents"], b["agents"])
+    assert rewards == rewards_again and 0.0 <= info["score"]["pdms"] <= 1.0
+    _play(env, 0, -3.0)  # the ego brakes to a stop; the others drive on as logged
+    trace, log = env.loop.trace({}), reference_log(load_scenario(SHORT), 0)
+    assert np.abs(trace.ego[-1, :2] - log.ego[len(trace) - 1, :2]).max() > 10.0
+    for k in range(len(trace)):
+        n = int(trace.agent_valid[k].sum())
+        assert n == int(log.agent_valid[k].sum())
+        np.testing.assert_array_equal(trace.agent_xy[k, :n], log.agent_xy[k, :n])
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("setting", "message"),
+    [({"mode": "open-loop"}, "open loop does not fit a Gymnasium env"), ({"traffic": "frozen"}, "unknown traffic")],
+)
+def test_open_loop_and_unknown_traffic_are_refused(setting, message):
+    with pytest.raises(ValueError, match=message):
+        SimbenchEnv(SHORT, **setting)
