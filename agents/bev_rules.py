@@ -34,7 +34,7 @@ class BevRulesAgent(Agent):
     inputs = frozenset({"bev", "status"})
 
     def __init__(self, config: BevConfig = STUDENT_RASTER) -> None:
-        self.config = self.bev_config = config
+        self.bev_config = config
         self.centre = np.array([config.size / 2.0, config.size / 2.0 + config.ego_offset * config.size])
 
     def reset(self, scenario, seed: int) -> None:
@@ -51,7 +51,7 @@ class BevRulesAgent(Agent):
             before = self._free_distance(path, bev[CHANNELS.index("agents_t-1")] > 0)
             # An agent not in the band a frame ago (it came into view or cut in) is taken to drive at our
             # speed until the next plan measures it.
-            leader_speed = (obstacle - before) / self.config.history_stride_s if before <= obstacle else speed
+            leader_speed = (obstacle - before) / self.bev_config.history_stride_s if before <= obstacle else speed
         target = min(self._top_speed, self._speed_limit(bev), self._bend_speed(path))
         stations = self._speed_profile(speed, target, obstacle - EGO_FRONT_M, leader_speed)
         xy, heading = interpolate_polyline(path, stations)
@@ -79,9 +79,9 @@ class BevRulesAgent(Agent):
     def _route_band(self, route: np.ndarray) -> np.ndarray:
         """Ego-frame points [N, 2] along the middle of the route band, row by row from the ego forward (each
         row's run of route pixels taken nearest the previous point), smoothed; straight on where it ends."""
-        res, (u0, v0) = self.config.resolution, self.centre
+        res, (u0, v0) = self.bev_config.resolution, self.centre
         points, u = [np.zeros(2)], u0
-        for row in range(int(v0) - 1, max(-1, int(v0 - self.config.metres_ahead / res)), -1):
+        for row in range(int(v0) - 1, max(-1, int(v0 - self.bev_config.metres_ahead / res)), -1):
             columns = np.flatnonzero(route[row])
             if not len(columns):
                 break
@@ -101,9 +101,9 @@ class BevRulesAgent(Agent):
 
     def _free_distance(self, path: np.ndarray, occupied: np.ndarray) -> float:
         """Metres along the path to the first occupied pixel within the corridor (past the ego's own box)."""
-        res, (u0, v0) = self.config.resolution, self.centre
+        res, (u0, v0) = self.bev_config.resolution, self.centre
         half = int(np.ceil(CORRIDOR_M / res))
-        stations = np.arange(EGO_FRONT_M, self.config.metres_ahead, res)
+        stations = np.arange(EGO_FRONT_M, self.bev_config.metres_ahead, res)
         xy, _ = interpolate_polyline(path, stations)
         columns, rows = np.round(u0 - xy[:, 1] / res).astype(int), np.round(v0 - xy[:, 0] / res).astype(int)
         for station, u, v in zip(stations, columns, rows):
@@ -116,7 +116,7 @@ class BevRulesAgent(Agent):
         to take it at MAX_LAT_ACCEL."""
         stations = polyline_arclength(path)
         # From 3 m on: the first metres join the ego to the band's middle, a shift, not a bend.
-        ahead = np.arange(3.0, min(self.config.metres_ahead, stations[-1]), 2.0)
+        ahead = np.arange(3.0, min(self.bev_config.metres_ahead, stations[-1]), 2.0)
         _, heading = interpolate_polyline(path, ahead)
         curvature = np.abs(np.diff(np.unwrap(heading))) / 2.0
         if not len(curvature):
