@@ -91,13 +91,17 @@ class FastRoadNetwork(RoadNetwork):
         self.__dict__.pop("_lane_grid", None)
         return table
 
-    def closest_lane_index(self, position: np.ndarray, heading: float | None, hint: Any) -> LaneIndex:
+    def closest_lane_index(
+        self, position: np.ndarray, heading: float | None, hint: Any, seen: dict[int, Any] | None = None
+    ) -> LaneIndex:
         """``get_closest_lane_index(position, heading)`` for a vehicle that was on lane ``hint`` a step ago.
 
         The hint's distance d bounds the answer's; every lane within d of the position has its bounding
         box within d, so (for d under GRID_MARGIN) it is listed in the grid cell of the position. Only those
         lanes are measured (those whose box is farther than the best distance so far are skipped), in index
-        order, keeping highway-env's first-of-equals; anything else falls back to the full search.
+        order, keeping highway-env's first-of-equals; farther from the hint (a vehicle past the end of the
+        road) every lane's box is tried against the best so far.  ``seen`` receives the lane coordinates of
+        the position on every lane measured (by ``id(lane)``), for the next step's decisions.
         """
         indexes, lanes, boxes = self.__dict__.get("_lane_table") or self._build_lane_table()
         grid = self.__dict__.get("_lane_grid") or self._build_lane_grid(indexes, boxes)
@@ -106,17 +110,21 @@ class FastRoadNetwork(RoadNetwork):
         x, y = float(position[0]), float(position[1])
         if h is None or not (math.isfinite(x) and math.isfinite(y) and (heading is None or math.isfinite(heading))):
             return self.get_closest_lane_index(position, heading)
-        best_distance = lanes[h].distance_with_heading(position, heading)
-        if not best_distance <= GRID_MARGIN - SLACK:  # far from its lane (or NaN): search them all
+        best_distance = _distance_with_heading(lanes[h], position, heading, seen)
+        if best_distance <= GRID_MARGIN - SLACK:
+            candidates = cells.get((math.floor(x / GRID_CELL), math.floor(y / GRID_CELL)), everywhere)
+        elif best_distance == best_distance:  # far from its lane: every lane (a NaN: highway-env decides)
+            candidates = range(len(lanes))
+        else:
             return self.get_closest_lane_index(position, heading)
         best = h
-        for i in cells.get((math.floor(x / GRID_CELL), math.floor(y / GRID_CELL)), everywhere):
+        for i in candidates:
             if i == h:
                 continue
             x0, y0, x1, y1 = boxes[i]
             if math.hypot(max(x0 - x, x - x1, 0.0), max(y0 - y, y - y1, 0.0)) - SLACK > best_distance:
                 continue
-            distance = lanes[i].distance_with_heading(position, heading)
+            distance = _distance_with_heading(lanes[i], position, heading, seen)
             if distance != distance:  # a degenerate lane: highway-env's argmin picks the first NaN
                 return self.get_closest_lane_index(position, heading)
             if distance < best_distance or (distance == best_distance and i < best):
@@ -152,6 +160,20 @@ class FastRoadNetwork(RoadNetwork):
         self._lane_grid = grid
         return grid
 
+
+def _distance_with_heading(
+    lane: AbstractLane, position: np.ndarray, heading: float | None, seen: dict[int, Any] | None
+) -> float:
+    """``lane.distance_with_heading(position, heading)``, AbstractLane's operations in its order, with the
+    lane coordinates it computes on the way kept in ``seen`` (when given and the lane's method is that one)."""
+    if seen is None or heading is None or type(lane).distance_with_heading is not _ABSTRACT_DISTANCE:
+        return lane.distance_with_heading(position, heading)
+    s, r = seen[id(lane)] = lane.local_coordinates(position)
+    angle = np.abs(lane.local_angle(heading, s))
+    return abs(r) + max(s - lane.length, 0) + max(0 - s, 0) + 1.0 * angle  # heading_weight = 1.0
+
+
+_ABSTRACT_DISTANCE = AbstractLane.distance_with_heading
 
 _BOXES: weakref.WeakKeyDictionary[AbstractLane, tuple[float, float, float, float]] = weakref.WeakKeyDictionary()
 
@@ -201,18 +223,25 @@ class _NeighbourIndex:
 
     def __init__(self, objects: list[RoadObject]) -> None:
         self.objects = [o for o in objects if not isinstance(o, Landmark)]
-        self.xy = np.array([o.position for o in self.objects], dtype=float).reshape(-1, 2)
+        self.xy = [(float(o.position[0]), float(o.position[1])) for o in self.objects]
         # values keep the lane and object alive, so that their ids stay theirs while the index lives
         self._coordinates: dict[tuple[int, int], tuple[tuple[float, float], AbstractLane, RoadObject]] = {}
         self._lanes: dict[int, tuple[list[tuple[float, int]], list[RoadObject]]] = {}
         self._motion: dict[int, tuple[np.ndarray, np.ndarray, RoadObject]] = {}
 
     def coordinates(self, lane: AbstractLane, obj: RoadObject) -> tuple[float, float]:
-        """``lane.local_coordinates(obj.position)``, computed once per step."""
+        """``lane.local_coordinates(obj.position)``, computed once per step, or taken from the vehicle's
+        closest-lane search after its last move if its position is still the one measured there."""
         key = (id(lane), id(obj))
         entry = self._coordinates.get(key)
         if entry is None:
-            entry = self._coordinates[key] = (lane.local_coordinates(obj.position), lane, obj)
+            known = getattr(obj, "_lane_coordinates", None)
+            coordinates = None
+            if known is not None and known[0] == obj.position.tobytes():  # the same bits, signed zeros too
+                coordinates = known[1].get(key[0])
+            if coordinates is None:
+                coordinates = lane.local_coordinates(obj.position)
+            entry = self._coordinates[key] = (coordinates, lane, obj)
         return entry[0]
 
     def motion(self, obj: RoadObject) -> tuple[np.ndarray, np.ndarray]:
@@ -227,7 +256,7 @@ class _NeighbourIndex:
         entry = self._lanes.get(id(lane))
         if entry is None:
             rows = []
-            for order in np.flatnonzero(_maybe_on_lane(lane, self.xy)).tolist():
+            for order in _maybe_on_lane(lane, self.xy):
                 obj = self.objects[order]
                 s, lateral = self.coordinates(lane, obj)
                 if lane.on_lane(obj.position, s, lateral, margin=1):
@@ -263,27 +292,32 @@ class _NeighbourIndex:
         return front, rear
 
 
-def _maybe_on_lane(lane: AbstractLane, xy: np.ndarray) -> np.ndarray:
-    """False where ``lane.on_lane(position, margin=1)`` is surely false (with SLACK to spare).
+def _maybe_on_lane(lane: AbstractLane, xy: list[tuple[float, float]]) -> list[int]:
+    """The indexes of ``xy`` where ``lane.on_lane(position, margin=1)`` may be true (with SLACK to spare).
 
     On the lane means |lateral| <= width / 2 + 1 and -VEHICLE_LENGTH <= s < length + VEHICLE_LENGTH:
     for a straight lane test that directly; otherwise the position is within width / 2 + 1 +
-    VEHICLE_LENGTH of the centre line, hence of its bounding box.
+    VEHICLE_LENGTH of the centre line, hence of its bounding box.  On Python floats: a filter only
+    (the exact test is the lane's own), and a dozen points cost less than numpy's per-call overhead.
     """
     if type(lane) is StraightLane:
-        delta = xy - lane.start
-        s, lateral = delta @ lane.direction, delta @ lane.direction_lateral
-        return (
-            (np.abs(lateral) <= lane.width / 2 + 1 + SLACK)
-            & (s >= -lane.VEHICLE_LENGTH - SLACK)
-            & (s < lane.length + lane.VEHICLE_LENGTH + SLACK)
-        )
+        (x0, y0), (ux, uy) = lane.start.tolist(), lane.direction.tolist()
+        half = lane.width / 2 + 1 + SLACK
+        low, high = -lane.VEHICLE_LENGTH - SLACK, lane.length + lane.VEHICLE_LENGTH + SLACK
+        rows = []
+        for k, (x, y) in enumerate(xy):
+            dx, dy = x - x0, y - y0
+            s = dx * ux + dy * uy
+            if low <= s < high and abs(dy * ux - dx * uy) <= half:
+                rows.append(k)
+        return rows
     if type(lane) not in (SineLane, CircularLane):
-        return np.ones(len(xy), dtype=bool)
+        return list(range(len(xy)))
     x0, y0, x1, y1 = _bounding_box(lane)
-    dx = np.maximum(np.maximum(x0 - xy[:, 0], xy[:, 0] - x1), 0.0)
-    dy = np.maximum(np.maximum(y0 - xy[:, 1], xy[:, 1] - y1), 0.0)
-    return ~(np.hypot(dx, dy) > lane.width / 2 + 1 + lane.VEHICLE_LENGTH + SLACK)
+    reach = lane.width / 2 + 1 + lane.VEHICLE_LENGTH + SLACK
+    return [
+        k for k, (x, y) in enumerate(xy) if not math.hypot(max(x0 - x, x - x1, 0.0), max(y0 - y, y - y1, 0.0)) > reach
+    ]
 
 
 class FastRoad(Road):
@@ -314,14 +348,18 @@ class FastRoad(Road):
         """Move every vehicle, then test for collision only the pairs whose bounding circles can touch.
 
         highway-env's ``_is_colliding`` returns "no collision" without side effect when the centres are
-        farther apart than (diagonal_1 + diagonal_2) / 2 + speed_1 * dt; the other pairs go through
+        farther apart than (diagonal_1 + diagonal_2) / 2 + speed_1 * dt, or when its polygon test finds
+        a separating axis (:func:`_surely_apart` finds one first, on floats); the other pairs go through
         ``handle_collisions`` in highway-env's order (each vehicle with the later vehicles, then objects).
         """
         for vehicle in self.vehicles:
             vehicle.step(dt)
         for i, j in _collision_candidates(self.vehicles, self.objects, dt):
             other = self.vehicles[j] if j < len(self.vehicles) else self.objects[j - len(self.vehicles)]
-            self.vehicles[i].handle_collisions(other, dt)
+            vehicle = self.vehicles[i]
+            if _surely_apart(vehicle, other, dt):
+                continue
+            vehicle.handle_collisions(other, dt)
 
 
 class IndexedLaneDistance:
@@ -335,7 +373,9 @@ class IndexedLaneDistance:
             return
         network = road.network
         if isinstance(network, FastRoadNetwork):
-            self.lane_index = network.closest_lane_index(self.position, self.heading, self.lane_index)
+            seen: dict[int, Any] = {}
+            self.lane_index = network.closest_lane_index(self.position, self.heading, self.lane_index, seen)
+            self._lane_coordinates = (self.position.tobytes(), seen)
         else:
             self.lane_index = network.get_closest_lane_index(self.position, self.heading)
         self.lane = network.get_lane(self.lane_index)
@@ -408,7 +448,10 @@ class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
         else:
             after_end = lane.after_end(self.position)
         if after_end:
-            self.target_lane_index = self.road.network.next_lane(
+            network = self.road.network
+            if not self.route and self.target_lane_index[1] not in network.graph:
+                return  # the road ends here: next_lane's KeyError path returns the same lane, touching nothing
+            self.target_lane_index = network.next_lane(
                 self.target_lane_index, route=self.route, position=self.position, np_random=self.road.np_random
             )
 
@@ -429,7 +472,7 @@ class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
     def acceleration(
         self, ego_vehicle: Vehicle, front_vehicle: Vehicle | None = None, rear_vehicle: Vehicle | None = None
     ) -> float:
-        if not ego_vehicle or not isinstance(ego_vehicle, Vehicle):
+        if not ego_vehicle or not _is_vehicle(type(ego_vehicle)):
             return 0
         ego_target_speed = getattr(ego_vehicle, "target_speed", 0)
         if ego_vehicle.lane and ego_vehicle.lane.speed_limit is not None:
@@ -457,6 +500,17 @@ class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
         return d0 + ego_vehicle.speed * tau + ego_vehicle.speed * dv / (2 * root)
 
 
+_VEHICLE_CLASSES: dict[type, bool] = {}
+
+
+def _is_vehicle(cls: type) -> bool:
+    """``issubclass(cls, Vehicle)``, remembered per class (an ABC's isinstance costs ~1 us a call)."""
+    known = _VEHICLE_CLASSES.get(cls)
+    if known is None:
+        known = _VEHICLE_CLASSES[cls] = issubclass(cls, Vehicle)
+    return known
+
+
 def _clip(value: Any, low: float, high: float) -> Any:
     """``np.clip`` of a scalar: for floats, numpy's clip rule on Python floats (simbench.geometry.clip_float:
     a value equal to a bound stays itself, NaN stays NaN), returned as the np.float64 np.clip returns."""
@@ -466,6 +520,18 @@ def _clip(value: Any, low: float, high: float) -> Any:
 
 
 _float64 = np.float64
+
+
+_TRIANGLES: dict[int, np.ndarray] = {}
+
+
+def _upper_triangle(n: int) -> np.ndarray:
+    """The (n, n) mask of pairs i < j, built once per n (np.triu costs more than the broad phase itself)."""
+    mask = _TRIANGLES.get(n)
+    if mask is None:
+        mask = _TRIANGLES[n] = np.triu(np.ones((n, n), dtype=bool), k=1)
+        mask.flags.writeable = False
+    return mask
 
 
 def _collision_candidates(vehicles: list[Vehicle], objects: list[RoadObject], dt: float) -> list[tuple[int, int]]:
@@ -481,8 +547,48 @@ def _collision_candidates(vehicles: list[Vehicle], objects: list[RoadObject], dt
     distance = np.sqrt(((xy[:n, None, :] - xy[None, :, :]) ** 2).sum(axis=-1))
     reach = 0.5 * (diagonal[:n, None] + diagonal[None, :]) + speed[:, None] * dt
     candidate = ~(distance > reach + SLACK)  # NaN stays a candidate, as in highway-env
-    candidate[:, :n] &= np.triu(np.ones((n, n), dtype=bool), k=1)
+    candidate[:, :n] &= _upper_triangle(n)
     return list(zip(*(index.tolist() for index in np.nonzero(candidate))))
+
+
+_PLAIN_COLLISIONS = (RoadObject.handle_collisions, RoadObject._is_colliding, RoadObject.polygon)
+_PLAIN_VELOCITIES = (RoadObject.velocity, Vehicle.velocity)
+
+
+def _surely_apart(a: RoadObject, b: RoadObject, dt: float) -> bool:
+    """True only where highway-env's ``a.handle_collisions(b, dt)`` surely does nothing.
+
+    Its polygon test (``utils.are_polygons_intersecting``) reports neither an overlap nor a future one
+    as soon as, on one of the 4 edge normals of the two rectangles, a's interval swept by the relative
+    displacement ``(v_a - v_b) * dt`` misses b's: that returns (False, False, None), which changes
+    nothing.  The same gaps on floats here (rectangles from centre, heading, LENGTH and WIDTH, as
+    ``polygon`` builds them), with SLACK to spare; anything else (NaN, other classes) goes to highway-env.
+    """
+    for obj in (a, b):
+        cls = type(obj)
+        if (cls.handle_collisions, cls._is_colliding, cls.polygon) != _PLAIN_COLLISIONS or (
+            cls.velocity not in _PLAIN_VELOCITIES
+        ):
+            return False
+    ca, sa, cb, sb = math.cos(a.heading), math.sin(a.heading), math.cos(b.heading), math.sin(b.heading)
+    ax, ay = float(a.position[0]), float(a.position[1])
+    bx, by = float(b.position[0]), float(b.position[1])
+    ua, wa, ub, wb = a.LENGTH / 2, a.WIDTH / 2, b.LENGTH / 2, b.WIDTH / 2
+    dx = (a.speed * ca - b.speed * cb) * dt
+    dy = (a.speed * sa - b.speed * sb) * dt
+    for nx, ny in ((ca, sa), (-sa, ca), (cb, sb), (-sb, cb)):
+        centre_a, centre_b = ax * nx + ay * ny, bx * nx + by * ny
+        half_a = ua * abs(ca * nx + sa * ny) + wa * abs(ca * ny - sa * nx)
+        half_b = ub * abs(cb * nx + sb * ny) + wb * abs(cb * ny - sb * nx)
+        low_a, high_a = centre_a - half_a, centre_a + half_a
+        sweep = nx * dx + ny * dy
+        if sweep < 0:
+            low_a += sweep
+        else:
+            high_a += sweep
+        if centre_b - half_b - high_a > SLACK or low_a - (centre_b + half_b) > SLACK:
+            return True
+    return False
 
 
 class FastRegulatedRoad(RegulatedRoad, FastRoad):
