@@ -169,11 +169,17 @@ def _distance_with_heading(
     if seen is None or heading is None or type(lane).distance_with_heading is not _ABSTRACT_DISTANCE:
         return lane.distance_with_heading(position, heading)
     s, r = seen[id(lane)] = lane.local_coordinates(position)
-    angle = np.abs(lane.local_angle(heading, s))
+    if type(lane).local_angle is _ABSTRACT_ANGLE:  # local_angle and utils.wrap_to_pi, inlined
+        x = heading - lane.heading_at(s)
+        angle = abs(((x + np.pi) % (2 * np.pi)) - np.pi)  # abs is np.abs on a scalar: the same bits
+    else:
+        angle = np.abs(lane.local_angle(heading, s))
     return abs(r) + max(s - lane.length, 0) + max(0 - s, 0) + 1.0 * angle  # heading_weight = 1.0
 
 
 _ABSTRACT_DISTANCE = AbstractLane.distance_with_heading
+_ABSTRACT_ANGLE = AbstractLane.local_angle
+_ABSTRACT_ON_LANE = AbstractLane.on_lane
 
 _BOXES: weakref.WeakKeyDictionary[AbstractLane, tuple[float, float, float, float]] = weakref.WeakKeyDictionary()
 
@@ -256,10 +262,16 @@ class _NeighbourIndex:
         entry = self._lanes.get(id(lane))
         if entry is None:
             rows = []
+            plain_on_lane = type(lane).on_lane is _ABSTRACT_ON_LANE and type(lane).width_at in _FIXED_WIDTHS
+            width = lane.width if plain_on_lane else None
             for order in _maybe_on_lane(lane, self.xy):
                 obj = self.objects[order]
                 s, lateral = self.coordinates(lane, obj)
-                if lane.on_lane(obj.position, s, lateral, margin=1):
+                if plain_on_lane:  # AbstractLane.on_lane, inlined (abs for np.abs on a scalar: the same test)
+                    on = abs(lateral) <= width / 2 + 1 and -lane.VEHICLE_LENGTH <= s < lane.length + lane.VEHICLE_LENGTH
+                else:
+                    on = lane.on_lane(obj.position, s, lateral, margin=1)
+                if on:
                     rows.append((s, order))
             rows.sort()
             entry = self._lanes[id(lane)] = (rows, [self.objects[order] for _, order in rows])
@@ -318,6 +330,9 @@ def _maybe_on_lane(lane: AbstractLane, xy: list[tuple[float, float]]) -> list[in
     return [
         k for k, (x, y) in enumerate(xy) if not math.hypot(max(x0 - x, x - x1, 0.0), max(y0 - y, y - y1, 0.0)) > reach
     ]
+
+
+_FIXED_WIDTHS = (StraightLane.width_at, CircularLane.width_at)  # both return self.width
 
 
 class FastRoad(Road):
