@@ -174,3 +174,56 @@ def test_neighbour_index_breaks_ties_like_highway_env() -> None:
     for (i, lane), (front, rear) in expected.items():
         got_front, got_rear = road.neighbour_vehicles(road.vehicles[i], lane)
         assert got_front is front and got_rear is rear, (i, lane)
+
+
+def _crowd(rng: np.random.Generator, road: Road, n: int, spread: float) -> list[Vehicle]:
+    """n vehicles (and their speeds, headings) packed within `spread` metres: pairs touch, nearly touch or not."""
+    vehicles = []
+    for _ in range(n):
+        position = rng.uniform(-spread, spread, 2) * np.array([1.0, 0.3])
+        vehicle = Vehicle(road, position, rng.uniform(-np.pi, np.pi), rng.uniform(-2.0, 30.0))
+        vehicles.append(vehicle)
+    return vehicles
+
+
+def test_separating_axis_reject_only_skips_pairs_highway_env_leaves_alone() -> None:
+    """Where _surely_apart skips a pair, highway-env's polygon test reports no overlap, now or next step;
+    and it does skip most nearby pairs that do not touch (what makes it worth having)."""
+    from simbench.backends.fast_road import _surely_apart
+
+    rng = np.random.default_rng(2)
+    backend = _backend("merge", True)
+    backend.reset(0)
+    road = backend.road
+    skipped = touching = 0
+    for _ in range(300):
+        a, b = _crowd(rng, road, 2, 6.0)
+        if rng.uniform() < 0.2:
+            b = Obstacle(road, b.position, b.heading)
+        for dt in (0.1, 1.0):
+            intersecting, will_intersect, _ = a._is_colliding(b, dt)
+            if _surely_apart(a, b, dt):
+                skipped += 1
+                assert not intersecting and not will_intersect
+            touching += intersecting or will_intersect
+    assert skipped > 150 and touching > 50
+
+
+def test_sweep_and_prune_finds_the_all_pairs_candidates() -> None:
+    """The sorted sweep returns exactly the vectorised all-pairs broad phase's pairs, in its order."""
+    from simbench.backends.fast_road import _all_pairs_candidates, _collision_candidates
+
+    rng = np.random.default_rng(3)
+    backend = _backend("merge", True)
+    backend.reset(0)
+    road = backend.road
+    found = 0
+    for _ in range(200):
+        vehicles = _crowd(rng, road, int(rng.integers(1, 15)), rng.uniform(5.0, 80.0))
+        objects = [Obstacle(road, o.position) for o in _crowd(rng, road, int(rng.integers(0, 3)), 40.0)]
+        expected = _all_pairs_candidates(vehicles, objects, 0.1)
+        assert _collision_candidates(vehicles, objects, 0.1) == expected
+        found += len(expected)
+    vehicles[0].position = np.array([np.nan, 0.0])  # NaN: the vectorised rules (a candidate with everyone)
+    assert _collision_candidates(vehicles, objects, 0.1) == _all_pairs_candidates(vehicles, objects, 0.1)
+    assert found > 200

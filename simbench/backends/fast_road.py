@@ -551,10 +551,41 @@ def _upper_triangle(n: int) -> np.ndarray:
 
 def _collision_candidates(vehicles: list[Vehicle], objects: list[RoadObject], dt: float) -> list[tuple[int, int]]:
     """(vehicle, other) index pairs, row-major, that the bounding-circle test cannot rule out;
-    other indexes past the vehicles are objects."""
+    other indexes past the vehicles are objects.
+
+    Sweep and prune along x: sorted by x, a pair farther apart in x than any reach cannot touch, so each
+    object is paired only with the next ones within that reach (a dozen vehicles spread along a road
+    leave a few pairs, where the all-pairs numpy test paid its overhead on every pair).
+    """
     n = len(vehicles)
     if n == 0:
         return []
+    everything = vehicles + objects
+    rows = [(float(o.position[0]), float(o.position[1]), float(o.diagonal), k) for k, o in enumerate(everything)]
+    reach = [float(v.speed) * dt for v in vehicles]
+    if not all(math.isfinite(v) for row in rows for v in row[:3]) or not all(math.isfinite(v) for v in reach):
+        return _all_pairs_candidates(vehicles, objects, dt)  # NaN or inf: the vectorised test's rules
+    limit = max(row[2] for row in rows) + max(max(reach), 0.0) + SLACK
+    rows.sort()
+    pairs = []
+    for a, (xa, ya, da, ka) in enumerate(rows):
+        for b in range(a + 1, len(rows)):
+            xb, yb, db, kb = rows[b]
+            if xb - xa > limit:
+                break
+            i, j = (ka, kb) if ka < kb else (kb, ka)
+            if i >= n:  # two objects: never tested
+                continue
+            dx, dy = xb - xa, yb - ya
+            if not math.sqrt(dx * dx + dy * dy) > 0.5 * (da + db) + reach[i] + SLACK:
+                pairs.append((i, j))
+    pairs.sort()
+    return pairs
+
+
+def _all_pairs_candidates(vehicles: list[Vehicle], objects: list[RoadObject], dt: float) -> list[tuple[int, int]]:
+    """:func:`_collision_candidates` on every pair at once (numpy), NaN pairs kept as candidates."""
+    n = len(vehicles)
     everything = vehicles + objects
     xy = np.array([o.position for o in everything], dtype=float).reshape(-1, 2)
     diagonal = np.array([o.diagonal for o in everything], dtype=float)
