@@ -254,7 +254,13 @@ class _NeighbourIndex:
         """``(obj.velocity, obj.direction)``, computed once per step (speeds and headings do not change either)."""
         entry = self._motion.get(id(obj))
         if entry is None:
-            entry = self._motion[id(obj)] = (obj.velocity, obj.direction, obj)
+            cls = type(obj)
+            if cls.velocity in _PLAIN_VELOCITIES and cls.direction is _PLAIN_DIRECTION:
+                direction = obj.direction
+                entry = (obj.speed * direction, direction, obj)  # velocity is speed * direction: one direction
+            else:
+                entry = (obj.velocity, obj.direction, obj)
+            self._motion[id(obj)] = entry
         return entry[0], entry[1]
 
     def lane(self, lane: AbstractLane) -> tuple[list[tuple[float, int]], list[RoadObject]]:
@@ -599,6 +605,7 @@ def _all_pairs_candidates(vehicles: list[Vehicle], objects: list[RoadObject], dt
 
 _PLAIN_COLLISIONS = (RoadObject.handle_collisions, RoadObject._is_colliding, RoadObject.polygon)
 _PLAIN_VELOCITIES = (RoadObject.velocity, Vehicle.velocity)
+_PLAIN_DIRECTION = RoadObject.direction
 
 
 def _surely_apart(a: RoadObject, b: RoadObject, dt: float) -> bool:
