@@ -228,7 +228,7 @@ class _NeighbourIndex:
     """
 
     def __init__(self, objects: list[RoadObject]) -> None:
-        self.objects = [o for o in objects if not isinstance(o, Landmark)]
+        self.objects = [o for o in objects if not is_kind(type(o), Landmark)]
         self.xy = [(float(o.position[0]), float(o.position[1])) for o in self.objects]
         # values keep the lane and object alive, so that their ids stay theirs while the index lives
         self._coordinates: dict[tuple[int, int], tuple[tuple[float, float], AbstractLane, RoadObject]] = {}
@@ -493,7 +493,7 @@ class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
     def acceleration(
         self, ego_vehicle: Vehicle, front_vehicle: Vehicle | None = None, rear_vehicle: Vehicle | None = None
     ) -> float:
-        if not ego_vehicle or not _is_vehicle(type(ego_vehicle)):
+        if not ego_vehicle or not is_kind(type(ego_vehicle), Vehicle):
             return 0
         ego_target_speed = getattr(ego_vehicle, "target_speed", 0)
         if ego_vehicle.lane and ego_vehicle.lane.speed_limit is not None:
@@ -521,14 +521,15 @@ class FastIDMVehicle(IndexedLaneDistance, IDMVehicle):
         return d0 + ego_vehicle.speed * tau + ego_vehicle.speed * dv / (2 * root)
 
 
-_VEHICLE_CLASSES: dict[type, bool] = {}
+_KINDS: dict[tuple[type, type], bool] = {}
 
 
-def _is_vehicle(cls: type) -> bool:
-    """``issubclass(cls, Vehicle)``, remembered per class (an ABC's isinstance costs ~1 us a call)."""
-    known = _VEHICLE_CLASSES.get(cls)
+def is_kind(cls: type, kind: type) -> bool:
+    """``issubclass(cls, kind)``, remembered per pair: highway-env's objects are ABCs, whose isinstance
+    costs ~1 us a call, and the traffic asks it of every vehicle at every step."""
+    known = _KINDS.get((cls, kind))
     if known is None:
-        known = _VEHICLE_CLASSES[cls] = issubclass(cls, Vehicle)
+        known = _KINDS[cls, kind] = issubclass(cls, kind)
     return known
 
 

@@ -22,7 +22,7 @@ from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Obstacle
 
 from simbench.backends import snapshot
-from simbench.backends.fast_road import FastIDMVehicle, IndexedLaneDistance, use_fast_road
+from simbench.backends.fast_road import FastIDMVehicle, IndexedLaneDistance, is_kind, use_fast_road
 from simbench.control import Control, bicycle_step
 from simbench.errors import UserError, is_number
 from simbench.geometry import wrap_angle
@@ -437,7 +437,8 @@ class HighwayBackend:
         if n:
             xy = np.array([v.position for v in others], dtype=float)
             heading = np.array([v.heading for v in others], dtype=float)
-            speed = np.array([0.0 if isinstance(v, Obstacle) else v.speed for v in others], dtype=float)
+            static = [is_kind(type(v), Obstacle) for v in others]
+            speed = np.array([0.0 if s else v.speed for v, s in zip(others, static)], dtype=float)
             agents = Agents(
                 ids=np.array([self._agent_id(v) for v in others], dtype=np.int64),
                 xy=xy,
@@ -445,9 +446,7 @@ class HighwayBackend:
                 velocity=np.stack([speed * np.cos(heading), speed * np.sin(heading)], axis=-1),
                 length=np.array([v.LENGTH for v in others], dtype=float),
                 width=np.array([v.WIDTH for v in others], dtype=float),
-                kind=np.array(
-                    [AgentKind.STATIC if isinstance(v, Obstacle) else AgentKind.VEHICLE for v in others], np.int8
-                ),
+                kind=np.array([AgentKind.STATIC if s else AgentKind.VEHICLE for s in static], np.int8),
             )
         else:
             agents = Agents.empty()
