@@ -49,6 +49,19 @@ class FastRoadNetwork(RoadNetwork):
         super().add_lane(_from, _to, lane)
         self.__dict__.pop("_lane_table", None)
         self.__dict__.pop("_lane_grid", None)
+        self.__dict__.pop("_lane_by_index", None)
+
+    def get_lane(self, index: LaneIndex) -> AbstractLane:
+        """highway-env's lookup from a table of every (from, to, id) (the traffic asks several times per
+        vehicle and step); other forms of index (an id of None, a negative id) go to highway-env."""
+        table = self.__dict__.get("_lane_by_index")
+        if table is None:
+            indexes, lanes, _ = self.__dict__.get("_lane_table") or self._build_lane_table()
+            table = self._lane_by_index = dict(zip(indexes, lanes))
+        try:
+            return table[index]
+        except (KeyError, TypeError):
+            return super().get_lane(index)
 
     def get_closest_lane_index(self, position: np.ndarray, heading: float | None = None) -> LaneIndex:
         """Same result as highway-env's scan of every lane (first lane of least distance in graph order).
@@ -89,6 +102,7 @@ class FastRoadNetwork(RoadNetwork):
         table = (indexes, lanes, boxes)
         self._lane_table = table
         self.__dict__.pop("_lane_grid", None)
+        self.__dict__.pop("_lane_by_index", None)
         return table
 
     def closest_lane_index(
