@@ -132,10 +132,13 @@ class FastRoadNetwork(RoadNetwork):
         else:
             return self.get_closest_lane_index(position, heading)
         best = h
+        limit = best_distance + SLACK  # a box farther than this along x or y is farther in distance too
         for i in candidates:
             if i == h:
                 continue
             x0, y0, x1, y1 = boxes[i]
+            if x0 - x > limit or x - x1 > limit or y0 - y > limit or y - y1 > limit:
+                continue
             if math.hypot(max(x0 - x, x - x1, 0.0), max(y0 - y, y - y1, 0.0)) - SLACK > best_distance:
                 continue
             distance = _distance_with_heading(lanes[i], position, heading, seen)
@@ -143,6 +146,7 @@ class FastRoadNetwork(RoadNetwork):
                 return self.get_closest_lane_index(position, heading)
             if distance < best_distance or (distance == best_distance and i < best):
                 best, best_distance = i, distance
+                limit = best_distance + SLACK
         return indexes[best]
 
     def _build_lane_grid(
@@ -584,8 +588,9 @@ def _collision_candidates(vehicles: list[Vehicle], objects: list[RoadObject], dt
     everything = vehicles + objects
     rows = [(float(o.position[0]), float(o.position[1]), float(o.diagonal), k) for k, o in enumerate(everything)]
     reach = [float(v.speed) * dt for v in vehicles]
-    if not all(math.isfinite(v) for row in rows for v in row[:3]) or not all(math.isfinite(v) for v in reach):
-        return _all_pairs_candidates(vehicles, objects, dt)  # NaN or inf: the vectorised test's rules
+    zero = sum(0.0 * x + 0.0 * y + 0.0 * d for x, y, d, _ in rows) + sum(0.0 * r for r in reach)
+    if zero != 0.0:  # a NaN or an infinity somewhere: the vectorised test's rules
+        return _all_pairs_candidates(vehicles, objects, dt)
     limit = max(row[2] for row in rows) + max(max(reach), 0.0) + SLACK
     rows.sort()
     pairs = []
