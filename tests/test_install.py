@@ -57,6 +57,8 @@ def test_the_wheel_carries_scenarios_weights_and_type_markers_but_no_checkout_fi
         "scenarios/sumo/sumo-merge/merge.netccfg",
         "scenarios/sumo/sumo-merge/sumo-merge.net.xml",
         "scenarios/sumo/sumo-intersection/intersection.nod.xml",
+        "scenarios/sumo/sumo-crossing/sumo-crossing.net.xml",
+        "scenarios/sumo-crossing.yaml",
         "agents/weights/teacher.safetensors",
         "agents/weights/ppo.json",
         "simbench/py.typed",
