@@ -14,7 +14,7 @@ import pytest
 import sumolib
 
 from simbench.backends import sumo
-from simbench.backends.sumo import EGO_ID, SumoBackend, build_network, network_file
+from simbench.backends.sumo import EGO_ID, SumoBackend, build_network, load_network, network_file
 from simbench.control import Control
 from simbench.errors import UserError
 from simbench.geometry import boxes_overlap
@@ -257,3 +257,16 @@ def test_one_simulation_per_process(merge: SumoBackend, intersection: SumoBacken
     with pytest.raises(RuntimeError, match="took over"):
         merge.step(CONTROL)
     intersection.step(CONTROL)
+
+
+def test_sumo_crossing_makes_the_side_road_yield_to_the_main_road() -> None:
+    """sumo-crossing's point: no signals; every link from the side road (where the ego starts) must yield
+    ('m'), and the main road's straight links have right of way ('M')."""
+    net = load_network("sumo-crossing").net
+    assert not net.getTrafficLights()
+    for side in ("s_in", "n_in"):
+        links = net.getEdge(side).getOutgoing()
+        assert {connection.getState() for target in links for connection in links[target]} == {"m"}
+    for main, straight in (("e_in", "w_out"), ("w_in", "e_out")):
+        connections = net.getEdge(main).getOutgoing()[net.getEdge(straight)]
+        assert {connection.getState() for connection in connections} == {"M"}
