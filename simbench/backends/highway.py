@@ -139,11 +139,13 @@ def _idm_classes() -> list[type]:
     return classes
 
 
+def _own_idm_values(cls: type) -> dict[str, float]:
+    """A class's own (not inherited) values of the attributes intersection-v0 sets."""
+    return {name: vars(cls)[name] for name in _IDM_CLASS_ATTRIBUTES if name in vars(cls)}
+
+
 def _idm_class_values() -> IdmClassValues:
-    """Each IDM class's own (not inherited) values of the attributes intersection-v0 sets."""
-    return {
-        cls: {name: vars(cls)[name] for name in _IDM_CLASS_ATTRIBUTES if name in vars(cls)} for cls in _idm_classes()
-    }
+    return {cls: _own_idm_values(cls) for cls in _idm_classes()}
 
 
 _PRISTINE_IDM_VALUES = _idm_class_values()  # as highway-env defines them, before any scene reset
@@ -152,7 +154,7 @@ _PRISTINE_IDM_VALUES = _idm_class_values()  # as highway-env defines them, befor
 def _install_idm_class_values(values: IdmClassValues) -> None:
     for cls in _idm_classes():
         if cls not in _PRISTINE_IDM_VALUES:  # defined after this module: as it was when first seen
-            _PRISTINE_IDM_VALUES[cls] = _idm_class_values()[cls]
+            _PRISTINE_IDM_VALUES[cls] = _own_idm_values(cls)
         own = values.get(cls, _PRISTINE_IDM_VALUES[cls])
         for name in _IDM_CLASS_ATTRIBUTES:
             if name in own:
