@@ -43,11 +43,11 @@ class BevRulesAgent(Agent):
     def act(self, observation: AgentInput) -> Plan:
         bev, status = observation.bev, observation.status
         path = self._route_band(bev[CHANNELS.index("route")] > 0)
-        agents_now = bev[CHANNELS.index("agents_t0")] > 0
-        obstacle = self._free_distance(path, agents_now | (bev[CHANNELS.index("stop_signals")] > 0))
+        agent = self._free_distance(path, bev[CHANNELS.index("agents_t0")] > 0)
+        obstacle = min(agent, self._free_distance(path, bev[CHANNELS.index("stop_signals")] > 0))
         speed = float(status[STATUS_SPEED])
         leader_speed = 0.0  # a stop line
-        if np.isfinite(obstacle) and obstacle == self._free_distance(path, agents_now):
+        if np.isfinite(agent) and agent == obstacle:
             before = self._free_distance(path, bev[CHANNELS.index("agents_t-1")] > 0)
             # An agent not in the band a frame ago (it came into view or cut in) is taken to drive at our
             # speed until the next plan measures it.
