@@ -248,7 +248,7 @@ class PolylineProjector:
 
     def project_point(self, x: float, y: float) -> tuple[float, float]:
         """``project_on_polyline([[x, y]], polyline)`` as (station, lateral) floats."""
-        start_x, start_y, seg_x, seg_y, seg_len, seg_len_sq, arclength, _, _ = self._as_lists()
+        start_x, start_y, seg_x, seg_y, _, seg_len_sq, _, _, _ = self._as_lists()
         best, best_dist, best_along, best_rx, best_ry = -1, math.inf, 0.0, 0.0, 0.0
         for i in range(len(seg_x)):
             rx, ry = x - start_x[i], y - start_y[i]
@@ -261,14 +261,8 @@ class PolylineProjector:
                     break
         if best < 0:  # every distance is inf: argmin's first
             best = 0
-            best_rx, best_ry = x - start_x[0], y - start_y[0]
-            best_along = clip_float((best_rx * seg_x[0] + best_ry * seg_y[0]) / seg_len_sq[0], 0.0, 1.0)
-            gx, gy = x - (start_x[0] + best_along * seg_x[0]), y - (start_y[0] + best_along * seg_y[0])
-            best_dist = math.sqrt(gx * gx + gy * gy)
-        station = arclength[best] + best_along * seg_len[best]
-        cross = seg_x[best] * best_ry - seg_y[best] * best_rx
-        sign = 1.0 if cross > 0 else -1.0 if cross < 0 else 0.0 if cross == 0 else cross
-        return station, sign * best_dist
+            best_dist, best_along, best_rx, best_ry = self._segment(x, y, 0)
+        return self._station_lateral(best, best_dist, best_along, best_rx, best_ry)
 
     def project_near(self, x: float, y: float) -> tuple[float, float]:
         """:meth:`project_point`, the faster way on a long polyline: each segment's distance is bounded from
@@ -300,11 +294,15 @@ class PolylineProjector:
         if best < 0:  # no finite distance: let the full projection decide
             station, lateral = self.project(np.array([[x, y]]))
             return float(station[0]), float(lateral[0])
+        return self._station_lateral(best, best_dist, best_along, best_rx, best_ry)
+
+    def _station_lateral(self, i: int, dist: float, along: float, rx: float, ry: float) -> tuple[float, float]:
+        """The projection on segment i as (station, signed lateral), its sign as numpy's of the cross product."""
         _, _, seg_x, seg_y, seg_len, _, arclength, _, _ = self._as_lists()
-        station = arclength[best] + best_along * seg_len[best]
-        cross = seg_x[best] * best_ry - seg_y[best] * best_rx
+        station = arclength[i] + along * seg_len[i]
+        cross = seg_x[i] * ry - seg_y[i] * rx
         sign = 1.0 if cross > 0 else -1.0 if cross < 0 else 0.0 if cross == 0 else cross
-        return station, sign * best_dist
+        return station, sign * dist
 
     def _segment(self, x: float, y: float, i: int) -> tuple[float, float, float, float]:
         """project_point's distance, fraction along and offset from the start, for segment i."""
