@@ -1,12 +1,13 @@
 """PDM-Closed (Dauner et al., 2023) on simbench: IDM proposals scored by forward simulation.
 
 Proposals: IDM at several target speeds on the current lane and each neighbour lane, each once with its
-braking held to the comfort bound and once with the emergency limit. Each is rolled out for 4 s at 10 Hz
-against constant-velocity predictions of the other agents and scored with the PDMS terms (no collision,
-drivable area, TTC, progress and, as NAVSIM's PDM-Closed does, comfort), so hard braking is chosen only
-when gentler braking would collide. The chosen lane is kept (hysteresis) unless another lane scores
-clearly better. The best proposal becomes the plan. It is the expert that teaches the learned planners and
-the reference planner whose progress normalises EP.
+braking held to the comfort bound and once with the emergency limit, and the own lane's once more stopping
+at the junction ahead (giving way). Each is rolled out for 4 s at 10 Hz against predictions of the other
+agents (constant velocity; near a junction, along each lane sequence they may take: agents.prediction)
+and scored with the PDMS terms (no collision, drivable area, TTC, progress and, as NAVSIM's PDM-Closed
+does, comfort), so hard braking is chosen only when gentler braking would collide. The chosen lane is kept
+(hysteresis) unless another lane scores clearly better. The best proposal becomes the plan. It is the
+expert that teaches the learned planners and the reference planner whose progress normalises EP.
 """
 
 from __future__ import annotations
@@ -18,12 +19,14 @@ from agents.planning import (
     LanePath,
     current_lane,
     idm_rollout,
+    junction_entry,
     lane_path,
     lateral_rate,
     neighbour_lanes,
     plan_from_world_poses,
     poses_along,
 )
+from agents.prediction import junction_hypotheses
 from simbench.agent import Agent, AgentInput
 from simbench.control import Plan
 from simbench.geometry import box_corners, boxes_overlap, project_on_polyline
@@ -56,9 +59,15 @@ class PDMClosedAgent(Agent):
         paths = [lane_path(world, candidate) for candidate in lanes]
         max_speed = min(world.speed_range[1], float(world.lanes.speed_limits[lane]))
         targets = SPEED_FRACTIONS * max_speed
+        leaders = [path.leader(world, yield_to_merging=True) for path in paths]
+        lane_of_path = list(range(len(lanes)))  # index into lanes
+        # Giving way: the own lane's proposals once more, stopping at the junction ahead as at a red light.
+        # They make less progress, so they win only where going on would meet someone.
+        give_way = junction_entry(world, lane, paths[0]) - paths[0].ego_station - 0.5 * world.ego.length
+        if give_way < leaders[0][0]:
+            paths, leaders, lane_of_path = paths + [paths[0]], leaders + [(give_way, 0.0)], lane_of_path + [0]
         candidates, known_road, owners = [], [], []
-        for index, path in enumerate(paths):
-            gap, leader_speed = path.leader(world, yield_to_merging=True)
+        for path, (gap, leader_speed), index in zip(paths, leaders, lane_of_path):
             for braking in (COMFORT_BRAKING, EMERGENCY_BRAKING):
                 stations, _ = idm_rollout(path, world.ego.speed, targets, gap, leader_speed, SIM_DT, params=braking)
                 candidates.append(poses_along(path, stations, lateral_rate(world, path), SIM_DT))
@@ -94,12 +103,18 @@ class PDMClosedAgent(Agent):
             t = (np.arange(n_steps) + 1) * SIM_DT
             xy = agents.xy[near][:, None] + agents.velocity[near][:, None] * t[None, :, None]  # [N, T, 2]
             heading = np.broadcast_to(agents.heading[near][:, None], xy.shape[:2])
+            # Near a junction, an agent is predicted along every lane sequence it may take instead (a row each).
+            turns = junction_hypotheses(world, np.flatnonzero(near), t)
+            straight_on = np.setdiff1d(np.arange(int(near.sum())), turns.owner)
+            rows = np.concatenate([straight_on, turns.owner])
+            xy = np.concatenate([xy[straight_on], turns.xy])
+            heading = np.concatenate([heading[straight_on], turns.heading])
             corners = box_corners(
-                xy[..., 0], xy[..., 1], heading, agents.length[near][:, None], agents.width[near][:, None]
-            )  # [N, T, 4, 2]
+                xy[..., 0], xy[..., 1], heading, agents.length[near][rows, None], agents.width[near][rows, None]
+            )  # [R, T, 4, 2], one row per prediction
             bearing = bearing_from_ego(ego.xy, ego.heading, agents.xy[near])
             # A car closing in from behind in our own lane is its problem, not ours, while we keep the lane.
-            behind_same_lane = (bearing > REAR_ANGLE) & self._in_lane(paths[0], agents.xy[near])
+            behind_same_lane = ((bearing > REAR_ANGLE) & self._in_lane(paths[0], agents.xy[near]))[rows]
             overlap = boxes_overlap(ego_corners[:, :, None], corners.transpose(1, 0, 2, 3)[None])  # [K, T, N]
             counts = overlap & ~(behind_same_lane[None, None] & (owners == 0)[:, None, None])
             collided = counts.any(axis=2)

@@ -311,6 +311,21 @@ def _stop_station(world: World, shape: _PathShape) -> float:
     return np.inf
 
 
+def junction_entry(world: World, lane: int, path: LanePath) -> float:
+    """Station on `path` (the LanePath of `lane`) where its first junction lane past `lane` begins: the line
+    a car that must give way stops at (inf when `lane` is itself in a junction, or no junction lies ahead)."""
+    lanes = world.lanes
+    if lanes.types[lane] == LaneType.JUNCTION:
+        return np.inf
+    ahead = path.lanes[path.lanes.index(lane) + 1 :]
+    for successor in ahead:
+        if lanes.types[successor] == LaneType.JUNCTION:
+            start = lanes.centerlines[successor][0]
+            station = _project(path.projector, float(start[0]), float(start[1]))[0]
+            return station if station > path.ego_station else np.inf
+    return np.inf
+
+
 def _speed_envelope(stations: np.ndarray, headings: np.ndarray, speed_limit: float, max_speed: float) -> np.ndarray:
     """Per path point: the speed limit, capped by curvature and by braking comfortably for what follows."""
     heading = np.unwrap(headings)
