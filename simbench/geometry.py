@@ -54,6 +54,25 @@ def boxes_overlap(corners_a: np.ndarray, corners_b: np.ndarray) -> np.ndarray:
     and a rigid transform of the world could turn a touch into a collision.
     """
     corners_a, corners_b = np.broadcast_arrays(corners_a, corners_b)
+    if corners_a[..., 0, 0].size < BROAD_PHASE_MIN_PAIRS:
+        return _separating_axis_overlap(corners_a, corners_b)
+    # Broad phase: boxes whose circumscribed circles are apart cannot overlap. Planners test every proposal
+    # against every agent at every step, and most pairs are far apart; the exact test runs on the rest only,
+    # pair by pair the same operations, so the same answers.
+    centre_a, centre_b = corners_a.mean(axis=-2), corners_b.mean(axis=-2)
+    reach = np.linalg.norm(corners_a - centre_a[..., None, :], axis=-1).max(axis=-1)
+    reach += np.linalg.norm(corners_b - centre_b[..., None, :], axis=-1).max(axis=-1)
+    near = np.linalg.norm(centre_a - centre_b, axis=-1) <= reach + BROAD_PHASE_MARGIN
+    overlap = np.zeros(near.shape, dtype=bool)
+    overlap[near] = _separating_axis_overlap(corners_a[near], corners_b[near])
+    return overlap
+
+
+BROAD_PHASE_MIN_PAIRS = 64  # below this many pairs the exact test alone is the faster
+BROAD_PHASE_MARGIN = 1e-6  # metres: far above the rounding of the circle test, far below any real gap
+
+
+def _separating_axis_overlap(corners_a: np.ndarray, corners_b: np.ndarray) -> np.ndarray:
     axes = np.concatenate([_edge_normals(corners_a), _edge_normals(corners_b)], axis=-2)
     min_a, max_a = _project(corners_a, axes)
     min_b, max_b = _project(corners_b, axes)

@@ -8,6 +8,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from simbench.geometry import (
+    _separating_axis_overlap,
     box_corners,
     boxes_overlap,
     polyline_arclength,
@@ -378,3 +379,22 @@ def test_exact_fast_paths_give_numpys_bits() -> None:
             for c in values[:-1]:
                 if b == b:
                     assert np.float64(clip_float(a, b, c)).tobytes() == np.float64(np.clip(a, b, c)).tobytes()
+
+
+def test_the_broad_phase_keeps_every_answer_of_the_exact_test() -> None:
+    """boxes_overlap skips pairs whose circumscribed circles are apart; random boxes, near and far, and boxes
+    that only touch (end to end, side by side) get the separating-axis test's answers, pair for pair."""
+    rng = np.random.default_rng(0)
+    for n in (3, 200, 1000):  # below and above BROAD_PHASE_MIN_PAIRS
+        a = box_corners(*rng.uniform([-20, -20, -4, 0.5, 0.5], [20, 20, 4, 6, 3], (n, 5)).T)
+        b = box_corners(*rng.uniform([-20, -20, -4, 0.5, 0.5], [20, 20, 4, 6, 3], (n, 5)).T)
+        np.testing.assert_array_equal(boxes_overlap(a, b), _separating_axis_overlap(a, b))
+        x, heading, length = rng.uniform(-20, 20, n), rng.uniform(-4, 4, n), rng.uniform(1, 5, n)
+        along = np.stack([np.cos(heading), np.sin(heading)], -1)
+        ahead = box_corners(x + length * along[:, 0], length * along[:, 1], heading, length, 2.0)
+        beside = box_corners(x - 2.0 * along[:, 1], 2.0 * along[:, 0], heading, length, 2.0)
+        touching = boxes_overlap(box_corners(x, 0.0, heading, length, 2.0), np.stack([ahead, beside]))
+        assert not touching.any()
+    grid = box_corners(np.arange(100.0)[:, None] * 3.0, 0.0, 0.0, 5.0, 2.0)  # [100, 1, 4, 2] against [100, 4, 2]
+    pairs = np.broadcast_arrays(grid, grid[:, 0])
+    np.testing.assert_array_equal(boxes_overlap(grid, grid[:, 0]), _separating_axis_overlap(*pairs))
