@@ -115,7 +115,7 @@ class PDMClosedAgent(Agent):
             bearing = bearing_from_ego(ego.xy, ego.heading, agents.xy[near])
             # A car closing in from behind in our own lane is its problem, not ours, while we keep the lane.
             behind_same_lane = ((bearing > REAR_ANGLE) & self._in_lane(paths[0], agents.xy[near]))[rows]
-            overlap = boxes_overlap(ego_corners[:, :, None], corners.transpose(1, 0, 2, 3)[None])  # [K, T, N]
+            overlap = boxes_overlap(ego_corners[:, :, None], corners.transpose(1, 0, 2, 3)[None])  # [K, T, R]
             counts = overlap & ~(behind_same_lane[None, None] & (owners == 0)[:, None, None])
             collided = counts.any(axis=2)
             nc = np.where(collided.any(axis=1), 0.0, 1.0)
