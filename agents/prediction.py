@@ -34,10 +34,11 @@ class Hypotheses:
 
 
 class _ChainCache:
-    """Projectors of concatenated lane sequences, built once per lane map (the map does not change)."""
+    """Per lane map (the map does not change): whether it has junctions, and the projectors of lane sequences."""
 
     def __init__(self, lanes: LaneMap) -> None:
         self.lanes = lanes
+        self.has_junctions = bool((lanes.types == LaneType.JUNCTION).any())
         self.projectors: dict[tuple[int, ...], PolylineProjector] = {}
 
     def projector(self, chain: tuple[int, ...]) -> PolylineProjector:
@@ -84,6 +85,8 @@ def junction_hypotheses(world: World, agent_rows: np.ndarray, times: np.ndarray)
     lanes, agents = world.lanes, world.agents
     cache = _cache(lanes)
     owners, xys, headings = [], [], []
+    if not cache.has_junctions:  # a motorway: nothing to forecast
+        agent_rows = agent_rows[:0]
     membership = lanes.lane_membership(agents.xy[agent_rows]) if len(agent_rows) else np.zeros((0, len(lanes)))
     for row, (index, member) in enumerate(zip(agent_rows.tolist(), membership)):
         speed = float(agents.speed[index])
