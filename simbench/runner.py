@@ -507,7 +507,7 @@ def run_episode(
     if job.mode == OPEN_LOOP:
         plans = None if trace.meta.get("failure") else score_plans(trace, log)
         score = score_open_loop(trace, log, plans)
-        if plans is not None:  # for the renderer: the expert's plans beside the agent's, and each plan's scores
+        if plans is not None and save_traces:  # for the renderer: the expert's plans beside the agent's, and scores
             trace.plan_expert_poses = expert_plans(trace, log)
             trace.meta["plan_scores"] = plan_score_table(plans)
     else:
