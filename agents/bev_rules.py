@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from agents.distilldrive.agent import student_raster
 from simbench.agent import Agent, AgentInput
 from simbench.control import PLAN_DT, PLAN_STEPS, Plan
 from simbench.geometry import interpolate_polyline, polyline_arclength
 from simbench.observe.bev import CHANNELS, SPEED_LIMIT_SCALE, BevConfig
 from simbench.observe.structured import STATUS_SPEED
 
-STUDENT_RASTER = BevConfig(size=96, resolution=0.75, ego_offset=0.27)  # configs/student.yaml: 55 m ahead
 CORRIDOR_M = 1.3  # half-width of the band searched for obstacles
 EGO_FRONT_M = 2.5  # from the ego's centre to its front bumper
 MAX_LAT_ACCEL = 2.0  # m/s^2 in the band's bends
@@ -33,7 +33,8 @@ class BevRulesAgent(Agent):
     name = "bev-rules"
     inputs = frozenset({"bev", "status"})
 
-    def __init__(self, config: BevConfig = STUDENT_RASTER) -> None:
+    def __init__(self, config: BevConfig | None = None) -> None:
+        config = config or student_raster()  # the shipped student's raster
         self.bev_config = config
         self.centre = np.array([config.size / 2.0, config.size / 2.0 + config.ego_offset * config.size])
 

@@ -14,6 +14,7 @@ from simbench.agent import Agent, AgentInput
 from simbench.checkpoints import load_metadata, load_state
 from simbench.control import Plan
 from simbench.errors import UserError
+from simbench.observe.bev import BevConfig
 from simbench.observe.structured import StructuredObservation
 
 if TYPE_CHECKING:
@@ -26,6 +27,12 @@ WEIGHTS = Path(str(resources.files("agents") / "weights"))  # shipped as package
 def load_weights(path: Path) -> tuple[dict, dict]:
     """State dict and trainer metadata of a safetensors file (no code is executed on load)."""
     return load_state(path), load_metadata(path)
+
+
+def student_raster() -> BevConfig:
+    """The raster the shipped student was trained on (its weights' metadata): what the agents that are
+    limited to the student's view see."""
+    return BevConfig(**load_metadata(WEIGHTS / StudentAgent.weights_file)["bev"])
 
 
 def load_model(path: Path):
@@ -113,10 +120,7 @@ class TeacherRasterViewAgent(TeacherAgent):
 
     def __init__(self) -> None:
         super().__init__()
-        from simbench.checkpoints import load_metadata
-        from simbench.observe.bev import BevConfig
-
-        self.raster = BevConfig(**load_metadata(WEIGHTS / StudentAgent.weights_file)["bev"])
+        self.raster = student_raster()
 
     def inside(self, xy: np.ndarray) -> np.ndarray:
         half_width = self.raster.size * self.raster.resolution / 2
@@ -172,8 +176,6 @@ class StudentAgent(Agent):
 
     def __init__(self) -> None:
         import torch
-
-        from simbench.observe.bev import BevConfig
 
         torch.set_num_threads(1)
         override = (
