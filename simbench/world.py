@@ -39,6 +39,10 @@ class Signal(IntEnum):
     RED = 2
 
 
+# lane_membership's broad phase: runs of this many segments (or vertices) share a box, grown by the slack (m) so
+# that rounding never puts a point in a lane outside its box
+PIECE_LENGTH, MEMBERSHIP_SLACK = 16, 1e-3
+
 # The lights the expert (agents/planning.py) stops for. The learners' observations (structured lanes, BEV) read
 # this one set, so a learner sees every light the expert brakes for.
 STOP_SIGNALS = (Signal.RED, Signal.YELLOW)
@@ -103,21 +107,37 @@ class LaneMap:
         return len(self.ids)
 
     def lane_membership(self, points: np.ndarray) -> np.ndarray:
-        """Boolean [N, L]: which lanes contain each point [N, 2]."""
+        """Boolean [N, L]: which lanes contain each point [N, 2].
+
+        The exact tests (segment rectangles, vertex discs) run only on the runs of a lane's segments and
+        vertices whose bounding box holds the point, element by element as on every pair: the same answers
+        without the [N, all segments] arrays, which made this a third of the expert's planning time."""
         points = np.asarray(points, dtype=float).reshape(-1, 2)
-        rel = points[:, None, :] - self.seg_start[None]
-        along = np.einsum("nsd,sd->ns", rel, self.seg_dir)
-        across = rel[..., 0] * self.seg_dir[:, 1] - rel[..., 1] * self.seg_dir[:, 0]
-        half_width = 0.5 * self.widths[self.seg_lane]
-        in_segment = (along >= 0) & (along <= self.seg_len) & (np.abs(across) <= half_width)
         member = np.zeros((len(points), len(self)), dtype=bool)
-        rows, segs = np.nonzero(in_segment)
-        member[rows, self.seg_lane[segs]] = True
-        if len(self.vertices):
-            vert_dist = np.linalg.norm(points[:, None, :] - self.vertices[None], axis=-1)
-            rows, verts = np.nonzero(vert_dist <= 0.5 * self.widths[self.vertex_lane])
-            member[rows, self.vertex_lane[verts]] = True
+        point, seg = self._segment_pieces.candidates(points)
+        rel = points[point] - self.seg_start[seg]
+        along = np.einsum("pd,pd->p", rel, self.seg_dir[seg])
+        across = rel[:, 0] * self.seg_dir[seg, 1] - rel[:, 1] * self.seg_dir[seg, 0]
+        half_width = 0.5 * self.widths[self.seg_lane[seg]]
+        in_segment = (along >= 0) & (along <= self.seg_len[seg]) & (np.abs(across) <= half_width)
+        member[point[in_segment], self.seg_lane[seg[in_segment]]] = True
+        point, vertex = self._vertex_pieces.candidates(points)
+        vert_dist = np.linalg.norm(points[point] - self.vertices[vertex], axis=-1)
+        in_disc = vert_dist <= 0.5 * self.widths[self.vertex_lane[vertex]]
+        member[point[in_disc], self.vertex_lane[vertex[in_disc]]] = True
         return member
+
+    @cached_property
+    def _segment_pieces(self) -> _Pieces:
+        reach = 0.5 * self.widths[self.seg_lane, None]
+        ends = self.seg_start + self.seg_len[:, None] * self.seg_dir
+        low, high = np.minimum(self.seg_start, ends) - reach, np.maximum(self.seg_start, ends) + reach
+        return _Pieces.of(self.seg_lane, low, high)
+
+    @cached_property
+    def _vertex_pieces(self) -> _Pieces:
+        reach = 0.5 * self.widths[self.vertex_lane, None]
+        return _Pieces.of(self.vertex_lane, self.vertices - reach, self.vertices + reach)
 
     def on_drivable_area(self, points: np.ndarray) -> np.ndarray:
         """Boolean [N]: whether each point lies on any lane."""
@@ -137,6 +157,37 @@ class LaneMap:
         if projector is None:
             projector = self._projectors[lane] = PolylineProjector(self.centerlines[lane])
         return projector
+
+
+@dataclass(frozen=True)
+class _Pieces:
+    """Runs of up to PIECE_LENGTH consecutive elements (segments or vertices) of one lane, with their boxes:
+    the broad phase of LaneMap.lane_membership."""
+
+    offsets: np.ndarray  # [P + 1]: piece p holds elements offsets[p]:offsets[p + 1]
+    low: np.ndarray  # [P, 2], grown by MEMBERSHIP_SLACK
+    high: np.ndarray
+
+    @staticmethod
+    def of(element_lane: np.ndarray, low: np.ndarray, high: np.ndarray) -> _Pieces:
+        """element_lane: [E] the lane of each element, lane by lane; low, high: [E, 2] each element's box."""
+        index = np.arange(len(element_lane))
+        lane_start = np.searchsorted(element_lane, element_lane)  # the lane's first element
+        starts = np.flatnonzero((index - lane_start) % PIECE_LENGTH == 0)
+        offsets = np.append(starts, len(element_lane))
+        if not len(starts):
+            return _Pieces(offsets, np.zeros((0, 2)), np.zeros((0, 2)))
+        low = np.minimum.reduceat(low, starts) - MEMBERSHIP_SLACK
+        high = np.maximum.reduceat(high, starts) + MEMBERSHIP_SLACK
+        return _Pieces(offsets, low, high)
+
+    def candidates(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Every (point, element) pair whose piece's box holds the point: two index arrays."""
+        inside = ((points[:, None] >= self.low[None]) & (points[:, None] <= self.high[None])).all(axis=-1)
+        rows, pieces = np.nonzero(inside)
+        counts = self.offsets[pieces + 1] - self.offsets[pieces]
+        first = np.repeat(self.offsets[pieces] - (np.cumsum(counts) - counts), counts)
+        return np.repeat(rows, counts), first + np.arange(int(counts.sum()))
 
 
 @dataclass(frozen=True)

@@ -271,6 +271,50 @@ def test_curved_lane_vertex_discs_fill_the_wedge() -> None:
     assert lanes.on_drivable_area(point[None])[0]
 
 
+def _membership_on_every_pair(lanes: LaneMap, points: np.ndarray) -> np.ndarray:
+    """LaneMap.lane_membership's definition run on every (point, segment) and (point, vertex) pair."""
+    with np.errstate(invalid="ignore"):  # inf - inf for the point at infinity
+        rel = points[:, None, :] - lanes.seg_start[None]
+        along = np.einsum("nsd,sd->ns", rel, lanes.seg_dir)
+        across = rel[..., 0] * lanes.seg_dir[:, 1] - rel[..., 1] * lanes.seg_dir[:, 0]
+        half_width = 0.5 * lanes.widths[lanes.seg_lane]
+        in_segment = (along >= 0) & (along <= lanes.seg_len) & (np.abs(across) <= half_width)
+        vert_dist = np.linalg.norm(points[:, None, :] - lanes.vertices[None], axis=-1)
+    member = np.zeros((len(points), len(lanes)), dtype=bool)
+    rows, segs = np.nonzero(in_segment)
+    member[rows, lanes.seg_lane[segs]] = True
+    rows, verts = np.nonzero(vert_dist <= 0.5 * lanes.widths[lanes.vertex_lane])
+    member[rows, lanes.vertex_lane[verts]] = True
+    return member
+
+
+@pytest.mark.parametrize("scenario", ["highway", "merge", "roundabout", "intersection"])
+def test_lane_membership_tests_only_nearby_pieces_and_gives_every_pairs_answers(scenario: str) -> None:
+    """The broad phase changes no answer: points scattered around the lanes, on their edges (half a width
+    across, where rounding decides) and on their vertex discs' rims, plus points off the map and NaN."""
+    from simbench.backends.highway import HighwayBackend
+    from simbench.scenario import load_scenario
+
+    lanes = HighwayBackend(load_scenario(scenario)).reset(2).lanes
+    rng = np.random.default_rng(3)
+    seg = rng.integers(len(lanes.seg_lane), size=3000)
+    normal = lanes.seg_dir[seg] @ np.array([[0.0, 1.0], [-1.0, 0.0]])
+    station = rng.uniform(-0.5, 1.5, size=(3000, 1)) * lanes.seg_len[seg, None]
+    half = 0.5 * lanes.widths[lanes.seg_lane[seg], None] * rng.choice([-1.0, 1.0], size=(3000, 1))
+    edges = lanes.seg_start[seg] + station * lanes.seg_dir[seg] + half * normal
+    vert = rng.integers(len(lanes.vertices), size=1000)
+    angle = rng.uniform(-np.pi, np.pi, 1000)
+    rims = lanes.vertices[vert] + 0.5 * lanes.widths[lanes.vertex_lane[vert], None] * np.stack(
+        [np.cos(angle), np.sin(angle)], -1
+    )
+    scattered = lanes.seg_start[seg] + rng.normal(size=(3000, 2)) * rng.choice([0.5, 3.0, 30.0], size=(3000, 1))
+    points = np.concatenate([edges, rims, scattered, [[1e6, -1e6], [np.nan, 0.0], [0.0, np.inf]]])
+    expected = _membership_on_every_pair(lanes, points)
+    assert 0.05 < expected.any(axis=1).mean() < 0.95  # both answers occur
+    np.testing.assert_array_equal(lanes.lane_membership(points), expected)
+    np.testing.assert_array_equal(lanes.lane_membership(points[:0]), expected[:0])
+
+
 # -- properties ----------------------------------------------------------------------------------------
 
 coord = st.floats(-20.0, 20.0)
