@@ -87,7 +87,7 @@ def junction_hypotheses(world: World, agent_rows: np.ndarray, times: np.ndarray)
     owners, xys, headings = [], [], []
     if not cache.has_junctions:  # a motorway: nothing to forecast
         agent_rows = agent_rows[:0]
-    membership = lanes.lane_membership(agents.xy[agent_rows]) if len(agent_rows) else np.zeros((0, len(lanes)))
+    membership = lanes.lane_membership(agents.xy[agent_rows])
     for row, (index, member) in enumerate(zip(agent_rows.tolist(), membership)):
         speed = float(agents.speed[index])
         if speed < MIN_SPEED:

@@ -78,8 +78,8 @@ def main() -> None:
     agents, scenarios = args.agent or GRID_AGENTS, args.scenario or HIGHWAY_ENV_SCENARIOS
     seeds = range(args.seed, args.seed + args.seeds)
     jobs = [Job(agent, scenario, seed) for agent in agents for scenario in scenarios for seed in seeds]
-    plain: dict[str, float] = collections.Counter()
-    fast: dict[str, float] = collections.Counter()
+    plain: dict[tuple[str, str], float] = collections.defaultdict(float)  # CPU s by (agent, scenario)
+    fast: dict[tuple[str, str], float] = collections.defaultdict(float)
     differing = []
     with ProcessPoolExecutor(args.workers) as pool:
         scenes = [(scenario, seed) for scenario in scenarios for seed in seeds]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 from importlib import resources
 from pathlib import Path
@@ -29,9 +30,10 @@ def load_weights(path: Path) -> tuple[dict, dict]:
     return load_state(path), load_metadata(path)
 
 
+@functools.cache
 def student_raster() -> BevConfig:
     """The raster the shipped student was trained on (its weights' metadata): what the agents that are
-    limited to the student's view see."""
+    limited to the student's view see. Read once per process, not at every episode's agent."""
     return BevConfig(**load_metadata(WEIGHTS / StudentAgent.weights_file)["bev"])
 
 
