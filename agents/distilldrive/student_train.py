@@ -4,7 +4,8 @@ Read top to bottom: recipe -> teacher and vocabulary -> rounds. Each round colle
 drives the first round; later rounds the current student drives while the expert labels every frame it
 visits), then trains on all the rounds' data so far, then writes a checkpoint. A run that stops resumes
 at the first round without a checkpoint; each round reseeds from (seed, round), so a resumed run trains
-exactly as an uninterrupted one.
+exactly as an uninterrupted one. A recipe with `data_from` collects nothing: it trains from scratch on the
+rounds another run collected (the ablations: every row on the same frames).
 """
 
 from __future__ import annotations
@@ -99,6 +100,8 @@ class StudentRecipe(Recipe):
     workers: PositiveInt = 2  # collection processes
     validation_share: Share = 0.1
     bev: RasterConfig = RasterConfig()
+    # A finished run's folder (e.g. runs/student): its rounds' shards are this run's data, and no round collects.
+    data_from: str | None = None
     model: StudentConfig = StudentConfig()
     loss: LossConfig = LossConfig()
     distill: DistillConfig = DistillConfig()
@@ -108,7 +111,10 @@ class StudentRecipe(Recipe):
     def _first_round_is_the_experts(self) -> StudentRecipe:
         if not self.rounds:
             raise ValueError("rounds: at least one round")
-        if self.rounds[0].driver != "expert":
+        if self.data_from is not None:
+            if any(spec.driver != "none" for spec in self.rounds):
+                raise ValueError("rounds: with data_from every round's driver must be 'none' (the data is collected)")
+        elif self.rounds[0].driver != "expert":
             raise ValueError("rounds: the first round's driver must be 'expert' (no student exists yet)")
         return self
 
@@ -266,6 +272,11 @@ def train_student(config_path: Path, out: Path | None = None) -> None:
             rows = list(csv.DictReader(handle))
     train_paths: list[Path] = []
     val_paths: list[Path] = []
+    if recipe.data_from is not None:
+        for data_dir in collected_rounds(Path(recipe.data_from), f"{config_path}: field 'data_from'"):
+            own_train, own_val = split_round(data_dir, recipe)
+            train_paths += own_train
+            val_paths += own_val
     with _progress() as progress:
         rounds = progress.add_task("rounds", total=len(recipe.rounds), status="")
         for index, spec in enumerate(recipe.rounds):
@@ -337,6 +348,18 @@ def collect_round(
         environment=environment,
     )
     progress.remove_task(task)
+
+
+def collected_rounds(run_dir: Path, source: str) -> list[Path]:
+    """The round folders of a run that collected data (round0, round1, ... in order; rounds that only trained
+    have none)."""
+    rounds = [d.parent for d in run_dir.glob("round*/manifest.json")]
+    if not rounds:
+        raise UserError(
+            f"{source}: no collected rounds in {run_dir} (round*/manifest.json): train the run that collects them "
+            "first, e.g. `simbench train student -c configs/student.yaml`"
+        )
+    return sorted(rounds, key=lambda d: int(d.name.removeprefix("round")))
 
 
 def split_round(data_dir: Path, recipe: StudentRecipe) -> tuple[list[Path], list[Path]]:

@@ -1,0 +1,9 @@
+# Student ablation row "gen": KD off, generative module on, RL off (see base.yaml).
+# Train: simbench train student -c configs/ablations/gen.yaml
+extends: base.yaml
+output: agents/weights/student-abl-gen.safetensors
+run_dir: runs/ablations/gen
+distill:
+  kd_weight: 0.0             # the teacher gives only the vocabulary
+loss:
+  rl_weight: 0.0

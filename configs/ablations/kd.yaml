@@ -1,0 +1,9 @@
+# Student ablation row "kd": KD on, generative module off, RL off (see base.yaml).
+# Train: simbench train student -c configs/ablations/kd.yaml
+extends: base.yaml
+output: agents/weights/student-abl-kd.safetensors
+run_dir: runs/ablations/kd
+model:
+  generative: false
+loss:
+  rl_weight: 0.0

@@ -1,0 +1,9 @@
+# Student ablation row "rl": KD off, generative module off, RL on (see base.yaml).
+# Train: simbench train student -c configs/ablations/rl.yaml
+extends: base.yaml
+output: agents/weights/student-abl-rl.safetensors
+run_dir: runs/ablations/rl
+distill:
+  kd_weight: 0.0             # the teacher gives only the vocabulary
+model:
+  generative: false
