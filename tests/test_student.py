@@ -257,6 +257,37 @@ def test_the_imitation_arm_trains_without_the_teachers_targets(tmp_path, monkeyp
     assert isinstance(model, Student) and model.cfg.ego_memory == "status"
 
 
+def test_an_ablation_trains_from_scratch_on_another_runs_collected_rounds(tmp_path, monkeypatch):
+    """data_from: every round collected by the source run is this run's data, and this run collects nothing."""
+    from simbench.errors import UserError
+    from simbench.training import load_trainer
+
+    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path / "cache"))
+    small = {"model": {"agent_queries": 4, "agent_layers": 1, "generative": False}, "loss": {"rl_weight": 0.0}}
+    source = {
+        "rounds": [
+            {"driver": "expert", "episodes": 2, "first_seed": 0, "epochs": 1},
+            {"driver": "expert", "episodes": 1, "first_seed": 10, "epochs": 1},
+            {"driver": "none", "epochs": 1},
+        ]
+    }
+    load_trainer("student")(tiny_recipe(tmp_path, "source", **small, **source), None)
+    offline = {"data_from": str(tmp_path / "source"), "rounds": [{"driver": "none", "epochs": 1}]}
+    load_trainer("student")(tiny_recipe(tmp_path, "row", **small, **offline), None)
+    source_log = (tmp_path / "source" / "log.csv").read_text().splitlines()
+    row_log = (tmp_path / "row" / "log.csv").read_text().splitlines()
+    frames = source_log[0].split(",").index("train_frames")
+    assert row_log[1].split(",")[row_log[0].split(",").index("train_frames")] == source_log[-1].split(",")[frames]
+    assert int(source_log[-1].split(",")[frames]) > int(source_log[1].split(",")[frames])  # both rounds' frames
+    assert sorted(p.name for p in (tmp_path / "row").iterdir()) == ["log.csv", "round0.safetensors"]
+
+    with pytest.raises(UserError, match="no collected rounds"):
+        load_trainer("student")(tiny_recipe(tmp_path, "orphan", **offline | {"data_from": str(tmp_path / "no")}), None)
+    collecting = {"data_from": str(tmp_path / "source"), "rounds": source["rounds"]}
+    with pytest.raises(UserError, match="with data_from every round's driver must be 'none'"):
+        load_trainer("student")(tiny_recipe(tmp_path, "bad", **collecting), None)
+
+
 @pytest.mark.parametrize(
     ("round_", "words"),
     [

@@ -7,7 +7,7 @@ import functools
 import os
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
@@ -23,6 +23,7 @@ if TYPE_CHECKING:
 
 TRAINING_ONLY = ("qnets.", "adapter.")  # prefixes of tensors a weights file keeps for further training
 WEIGHTS = Path(str(resources.files("agents") / "weights"))  # shipped as package data
+A = TypeVar("A", bound=Agent)
 
 
 def load_weights(path: Path) -> tuple[dict, dict]:
@@ -142,26 +143,31 @@ class TeacherRasterViewAgent(TeacherAgent):
         return super().act(dataclasses.replace(observation, structured=self.cut(observation.structured)))
 
 
-def teacher_variant(class_name: str, name: str, doc: str) -> type[TeacherAgent]:
-    """The teacher agent `name`, driving agents/weights/<name>.safetensors (which configs/<name>.yaml trains):
-    a TeacherAgent that differs only by its weights; class_name is its name in this module."""
+def weights_variant(base: type[A], class_name: str, name: str, doc: str, **attributes: str) -> type[A]:
+    """The agent `name`, driving agents/weights/<name>.safetensors: a `base` that differs only by its weights
+    (which a recipe in configs/ trains) and the given class attributes; class_name is its name in this module."""
     namespace = {"__module__": __name__, "__qualname__": class_name, "__doc__": doc}
-    return type(class_name, (TeacherAgent,), dict(namespace, name=name, weights_file=f"{name}.safetensors"))
+    return type(class_name, (base,), namespace | {"name": name, "weights_file": f"{name}.safetensors"} | attributes)
 
 
-TeacherBCAgent = teacher_variant(
+TeacherBCAgent = weights_variant(
+    TeacherAgent,
     "TeacherBCAgent",
     "teacher-bc",
     "The teacher before DAgger: behaviour cloning on the expert's own episodes; it drives the DAgger collection "
     "whose data the shipped teacher adds.",
 )
-TeacherNoRLAgent = teacher_variant(
-    "TeacherNoRLAgent", "teacher-no-rl", "Ablation: the teacher trained without RL status optimisation."
+TeacherNoRLAgent = weights_variant(
+    TeacherAgent, "TeacherNoRLAgent", "teacher-no-rl", "Ablation: the teacher trained without RL status optimisation."
 )
-TeacherFocalAgent = teacher_variant(
-    "TeacherFocalAgent", "teacher-focal", "Ablation: hard-label focal classification instead of the KL soft labels."
+TeacherFocalAgent = weights_variant(
+    TeacherAgent,
+    "TeacherFocalAgent",
+    "teacher-focal",
+    "Ablation: hard-label focal classification instead of the KL soft labels.",
 )
-TeacherNoRecoveryAgent = teacher_variant(
+TeacherNoRecoveryAgent = weights_variant(
+    TeacherAgent,
     "TeacherNoRecoveryAgent",
     "teacher-no-recovery",
     "Ablation: trained without the episodes that carry control noise.",
@@ -175,6 +181,7 @@ class StudentAgent(Agent):
     name = "student"
     inputs = frozenset({"bev", "status"})
     weights_file = "student.safetensors"
+    recipe = "configs/student.yaml"  # what trains the weights file
 
     def __init__(self) -> None:
         import torch
@@ -185,9 +192,7 @@ class StudentAgent(Agent):
         )
         path = Path(override or WEIGHTS / self.weights_file)
         if not path.exists():
-            raise UserError(
-                f"no student weights at {path}: train them with `simbench train student -c configs/student.yaml`"
-            )
+            raise UserError(f"no student weights at {path}: train them with `simbench train student -c {self.recipe}`")
         self.model, metadata = load_model(path)
         if metadata.get("kind") != "student":
             raise UserError(f"{path}: not a student weights file (its metadata 'kind' is {metadata.get('kind')!r})")
@@ -216,6 +221,29 @@ class StudentILAgent(StudentAgent):
 
     name = "student-il"
     weights_file = "student-il.safetensors"
+    recipe = "configs/student-il.yaml"
+
+
+def _ablation_row(row: str) -> type[StudentAgent]:
+    kd, generative, rl = ("on" if term in row.split("-") else "off" for term in ("kd", "gen", "rl"))
+    return weights_variant(
+        StudentAgent,
+        "StudentAblation" + "".join(part.capitalize() for part in row.split("-")) + "Agent",
+        f"student-abl-{row}",
+        f"Student ablation (configs/ablations/{row}.yaml): KD {kd}, generative module {generative}, RL {rl}; "
+        "trained offline on the shipped student's collected frames.",
+        recipe=f"configs/ablations/{row}.yaml",
+    )
+
+
+StudentAblationNoneAgent = _ablation_row("none")
+StudentAblationKdAgent = _ablation_row("kd")
+StudentAblationGenAgent = _ablation_row("gen")
+StudentAblationRlAgent = _ablation_row("rl")
+StudentAblationKdGenAgent = _ablation_row("kd-gen")
+StudentAblationKdRlAgent = _ablation_row("kd-rl")
+StudentAblationGenRlAgent = _ablation_row("gen-rl")
+StudentAblationKdGenRlAgent = _ablation_row("kd-gen-rl")
 
 
 class EgoMLPAgent(Agent):

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The student's 2^3 ablation (KD / generative module / RL on and off): trains every row of configs/ablations/
+# (offline on the shipped student's collected rounds in runs/student; a finished row is skipped, an interrupted
+# one resumes), then plays each row in closed loop on every scenario and in open loop, and prints both tables.
+# Needs runs/student: `simbench train student -c configs/student.yaml` makes it.
+# Usage: bash benchmarks/ablation_table.sh OUT_DIR [EPISODES] [OPEN_LOOP_EPISODES]
+set -euo pipefail
+out=${1:-ablation-run}
+episodes=${2:-50}
+open_loop_episodes=${3:-10}
+rows=(none kd gen rl kd-gen kd-rl gen-rl kd-gen-rl)
+scenarios=(highway merge roundabout intersection sumo-merge sumo-intersection merge-dense intersection-dense
+           sumo-merge-dense sumo-crossing)
+mkdir -p "$out"
+for row in "${rows[@]}"; do
+  [ -f "agents/weights/student-abl-$row.safetensors" ] || simbench train student -c "configs/ablations/$row.yaml"
+done
+for row in "${rows[@]}"; do
+  simbench run --agent "student-abl-$row" "${scenarios[@]/#/--scenario=}" --episodes "$episodes" --seed 1000 --workers 2 \
+    --out "$out/student-abl-$row.jsonl" --resume
+done
+simbench leaderboard "$out"/*.jsonl --csv "$out/ablations.csv" --markdown "$out/ablations.md"
+python benchmarks/open_loop_table.py "${rows[@]/#/--agent=student-abl-}" "${scenarios[@]/#/--scenario=}" \
+  --episodes "$open_loop_episodes" | tee "$out/open-loop.md"
