@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
-# The student's 2^3 ablation (KD / generative module / RL on and off): trains every row of configs/ablations/
-# (offline on the shipped student's collected rounds in runs/student; a finished row is skipped, an interrupted
-# one resumes), then plays each row in closed loop on every scenario and in open loop, and prints both tables.
+# The student's ablations (the 2^3 KD / generative module / RL table, the distillation terms alone and in pairs,
+# zeta, the matching): trains every row of configs/ablations/ (offline on the shipped student's collected rounds
+# in runs/student; a finished row is skipped, an interrupted one resumes), then plays each row in closed loop on
+# every scenario and in open loop, and writes both tables to OUT_DIR.
 # Needs runs/student: `simbench train student -c configs/student.yaml` makes it.
-# Usage: bash benchmarks/ablation_table.sh OUT_DIR [EPISODES] [OPEN_LOOP_EPISODES]
+# Usage: bash benchmarks/ablation_table.sh OUT_DIR [EPISODES] [OPEN_LOOP_EPISODES] [ROW ...]   (default: every row)
 set -euo pipefail
 out=${1:-ablation-run}
 episodes=${2:-50}
 open_loop_episodes=${3:-10}
-rows=(none kd gen rl kd-gen kd-rl gen-rl kd-gen-rl)
+shift $(( $# < 3 ? $# : 3 ))
+if [ $# -gt 0 ]; then rows=("$@"); else rows=($(basename -s .yaml configs/ablations/*.yaml)); fi
 scenarios=(highway merge roundabout intersection sumo-merge sumo-intersection merge-dense intersection-dense
            sumo-merge-dense sumo-crossing)
 mkdir -p "$out"

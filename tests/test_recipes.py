@@ -31,10 +31,46 @@ def recipe_of(trainer: str) -> type:
     return recipes[trainer]
 
 
-@pytest.mark.parametrize("config", sorted(CONFIGS.glob("*.yaml")), ids=lambda p: p.stem)
+ABLATIONS = sorted((CONFIGS / "ablations").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("config", sorted(CONFIGS.glob("*.yaml")) + ABLATIONS, ids=lambda p: p.stem)
 def test_every_shipped_recipe_loads(config):
-    recipe = load_config(recipe_of(trainer_of(config)), config)
+    trainer = "student" if config.parent.name == "ablations" else trainer_of(config)
+    recipe = load_config(recipe_of(trainer), config)
     assert recipe.model_dump(exclude_unset=True).keys() == read_recipe(config).keys()
+
+
+def test_each_student_ablation_differs_from_the_full_row_in_what_its_agent_says_and_has_an_agent():
+    """A row's recipe switches off what its name says, keeps its own paths, and `student-abl-ROW` drives its weights."""
+    from agents.distilldrive.student_train import StudentRecipe
+    from simbench.agent import load_agent_class
+
+    full = load_config(StudentRecipe, CONFIGS / "ablations" / "kd-gen-rl.yaml")
+    assert full.data_from == "runs/student" and all(spec.driver == "none" for spec in full.rounds)
+    outputs = set()
+    for config in ABLATIONS:
+        row = load_config(StudentRecipe, config)
+        agent = load_agent_class(f"student-abl-{config.stem}")
+        assert agent.recipe == f"configs/ablations/{config.name}"
+        assert row.output == f"agents/weights/{agent.weights_file}" and row.run_dir == f"runs/ablations/{config.stem}"
+        outputs.add(row.output)
+        assert row.rounds == full.rounds and row.data_from == full.data_from
+        terms = set(config.stem.split("-"))
+        if config.stem in ("none", "kd", "gen", "rl", "kd-gen", "kd-rl", "gen-rl", "kd-gen-rl"):
+            assert (row.distill.kd_weight > 0) == ("kd" in terms)
+            assert row.model.generative == ("gen" in terms)
+            assert (row.loss.rl_weight > 0) == ("rl" in terms)
+        elif config.stem.startswith("kd-"):  # the distillation terms alone and in pairs, the rest as the full row
+            weights = {"en": row.distill.instance_weight, "de": row.distill.decoder_weight}
+            weights["cls"] = row.distill.classification_weight
+            assert {term for term, weight in weights.items() if weight > 0} == terms - {"kd"}
+            assert row.model.generative and row.loss.rl_weight > 0
+        else:
+            assert (row.model.zeta, row.distill.hungarian) == {"zeta1": (1.0, True), "no-hungarian": (0.5, False)}[
+                config.stem
+            ]
+    assert len(outputs) == len(ABLATIONS)
 
 
 def test_a_recipe_extends_its_base_key_by_key(tmp_path):

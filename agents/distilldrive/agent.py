@@ -224,26 +224,36 @@ class StudentILAgent(StudentAgent):
     recipe = "configs/student-il.yaml"
 
 
-def _ablation_row(row: str) -> type[StudentAgent]:
-    kd, generative, rl = ("on" if term in row.split("-") else "off" for term in ("kd", "gen", "rl"))
+def _ablation(row: str, what: str) -> type[StudentAgent]:
+    """The student ablation trained by configs/ablations/<row>.yaml."""
     return weights_variant(
         StudentAgent,
         "StudentAblation" + "".join(part.capitalize() for part in row.split("-")) + "Agent",
         f"student-abl-{row}",
-        f"Student ablation (configs/ablations/{row}.yaml): KD {kd}, generative module {generative}, RL {rl}; "
-        "trained offline on the shipped student's collected frames.",
+        f"Student ablation: {what}; trained offline on the shipped student's collected frames "
+        f"(configs/ablations/{row}.yaml).",
         recipe=f"configs/ablations/{row}.yaml",
     )
 
 
-StudentAblationNoneAgent = _ablation_row("none")
-StudentAblationKdAgent = _ablation_row("kd")
-StudentAblationGenAgent = _ablation_row("gen")
-StudentAblationRlAgent = _ablation_row("rl")
-StudentAblationKdGenAgent = _ablation_row("kd-gen")
-StudentAblationKdRlAgent = _ablation_row("kd-rl")
-StudentAblationGenRlAgent = _ablation_row("gen-rl")
-StudentAblationKdGenRlAgent = _ablation_row("kd-gen-rl")
+# The paper's 2^3 table: knowledge distillation, the generative module, RL status optimisation, each on or off
+StudentAblationNoneAgent = _ablation("none", "no KD, no generative module, no RL")
+StudentAblationKdAgent = _ablation("kd", "KD only")
+StudentAblationGenAgent = _ablation("gen", "the generative module only")
+StudentAblationRlAgent = _ablation("rl", "RL only")
+StudentAblationKdGenAgent = _ablation("kd-gen", "KD and the generative module, no RL")
+StudentAblationKdRlAgent = _ablation("kd-rl", "KD and RL, no generative module")
+StudentAblationGenRlAgent = _ablation("gen-rl", "the generative module and RL, no KD")
+StudentAblationKdGenRlAgent = _ablation("kd-gen-rl", "KD, the generative module and RL (the full recipe)")
+# The distillation terms alone and in pairs (generative module and RL on), zeta, the matching
+StudentAblationKdEnAgent = _ablation("kd-en", "KD by L_en only")
+StudentAblationKdDeAgent = _ablation("kd-de", "KD by L_de only")
+StudentAblationKdClsAgent = _ablation("kd-cls", "KD by L_cls only")
+StudentAblationKdEnDeAgent = _ablation("kd-en-de", "KD by L_en and L_de")
+StudentAblationKdEnClsAgent = _ablation("kd-en-cls", "KD by L_en and L_cls")
+StudentAblationKdDeClsAgent = _ablation("kd-de-cls", "KD by L_de and L_cls")
+StudentAblationZeta1Agent = _ablation("zeta1", "the full recipe with zeta 1.0")
+StudentAblationNoHungarianAgent = _ablation("no-hungarian", "the full recipe with a fixed query assignment")
 
 
 class EgoMLPAgent(Agent):

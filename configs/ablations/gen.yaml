@@ -1,6 +1,6 @@
-# Student ablation row "gen": KD off, generative module on, RL off (see base.yaml).
+# Student ablation row "gen": KD off, generative module on, RL off (see kd-gen-rl.yaml).
 # Train: simbench train student -c configs/ablations/gen.yaml
-extends: base.yaml
+extends: kd-gen-rl.yaml
 output: agents/weights/student-abl-gen.safetensors
 run_dir: runs/ablations/gen
 distill:

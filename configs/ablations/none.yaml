@@ -1,6 +1,6 @@
-# Student ablation row "none": KD off, generative module off, RL off (see base.yaml).
+# Student ablation row "none": KD off, generative module off, RL off (see kd-gen-rl.yaml).
 # Train: simbench train student -c configs/ablations/none.yaml
-extends: base.yaml
+extends: kd-gen-rl.yaml
 output: agents/weights/student-abl-none.safetensors
 run_dir: runs/ablations/none
 distill:

@@ -1,6 +1,6 @@
-# Student ablation row "rl": KD off, generative module off, RL on (see base.yaml).
+# Student ablation row "rl": KD off, generative module off, RL on (see kd-gen-rl.yaml).
 # Train: simbench train student -c configs/ablations/rl.yaml
-extends: base.yaml
+extends: kd-gen-rl.yaml
 output: agents/weights/student-abl-rl.safetensors
 run_dir: runs/ablations/rl
 distill:
