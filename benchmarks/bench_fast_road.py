@@ -8,7 +8,8 @@ Per scenario and seed, interleaved so that machine noise hits all alike:
 The bare runs take as many steps as the closed-loop episode on that seed (the intersection's traffic
 keeps spawning, as in the backend).  Rates are steps per second of this process's CPU time
 (time.process_time: the shared 2-core machines are too busy for wall-clock rates), ratios are
-medians over seeds.
+medians over seeds, and the closed loop's per-seed ratios also get their mean with a 95% bootstrap interval
+(simbench.stats.mean_interval): a target is met when that interval lies above it.
 Targets: loop / plain >= 2.0 on every scenario.
 
 Usage: python benchmarks/bench_fast_road.py [--scenario highway ...] [--seeds 5] [--agent idm]
@@ -25,6 +26,7 @@ from simbench.agent import make_agent
 from simbench.backends.highway import HighwayBackend
 from simbench.runner import ClosedLoop
 from simbench.scenario import ScenarioSpec, load_scenario
+from simbench.stats import mean_interval
 
 
 def bare_rate(spec: ScenarioSpec, fast: bool, seed: int, steps: int) -> float:
@@ -75,10 +77,12 @@ def main() -> None:
                 flush=True,
             )
         plain, fast, loop = np.array(rows).T
+        low, high = mean_interval(loop / plain)
         print(
             f"{name}: median over {args.seeds} seeds: fast road / highway-env road {np.median(fast / plain):.2f}x, "
             f"closed loop ({args.agent}) / highway-env bare traffic {np.median(loop / plain):.2f}x "
-            f"(plain {np.median(plain):.0f}, fast {np.median(fast):.0f}, loop {np.median(loop):.0f} steps/s)",
+            f"(plain {np.median(plain):.0f}, fast {np.median(fast):.0f}, loop {np.median(loop):.0f} steps/s); "
+            f"closed loop / bare traffic mean {np.mean(loop / plain):.2f}x [{low:.2f}, {high:.2f}]",
             flush=True,
         )
 
