@@ -22,5 +22,6 @@ for row in "${rows[@]}"; do
     --out "$out/student-abl-$row.jsonl" --resume
 done
 simbench leaderboard "$out"/*.jsonl --csv "$out/ablations.csv" --markdown "$out/ablations.md"
+python benchmarks/ablation_effects.py "$out" | tee "$out/effects.md"
 python benchmarks/open_loop_table.py "${rows[@]/#/--agent=student-abl-}" "${scenarios[@]/#/--scenario=}" \
   --episodes "$open_loop_episodes" | tee "$out/open-loop.md"
