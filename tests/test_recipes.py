@@ -34,9 +34,13 @@ def recipe_of(trainer: str) -> type:
 ABLATIONS = sorted((CONFIGS / "ablations").glob("*.yaml"))
 
 
-@pytest.mark.parametrize("config", sorted(CONFIGS.glob("*.yaml")) + ABLATIONS, ids=lambda p: p.stem)
+@pytest.mark.parametrize(
+    "config",
+    sorted(CONFIGS.glob("*.yaml")) + sorted((CONFIGS / "ablations").rglob("*.yaml")),
+    ids=lambda p: str(p.relative_to(CONFIGS)),
+)
 def test_every_shipped_recipe_loads(config):
-    trainer = "student" if config.parent.name == "ablations" else trainer_of(config)
+    trainer = "student" if "ablations" in config.parts else trainer_of(config)
     recipe = load_config(recipe_of(trainer), config)
     assert recipe.model_dump(exclude_unset=True).keys() == read_recipe(config).keys()
 
