@@ -45,19 +45,17 @@ def test_every_shipped_recipe_loads(config):
     assert recipe.model_dump(exclude_unset=True).keys() == read_recipe(config).keys()
 
 
-def test_each_student_ablation_differs_from_the_full_row_in_what_its_agent_says_and_has_an_agent():
-    """A row's recipe switches off what its name says, keeps its own paths, and `student-abl-ROW` drives its weights."""
+def test_each_student_ablation_switches_off_what_its_name_says():
+    """A row's recipe keeps the full row's data and schedule, its own paths, and only the terms its name lists."""
     from agents.distilldrive.student_train import StudentRecipe
-    from simbench.agent import load_agent_class
 
     full = load_config(StudentRecipe, CONFIGS / "ablations" / "kd-gen-rl.yaml")
     assert full.data_from == "runs/student" and all(spec.driver == "none" for spec in full.rounds)
     outputs = set()
     for config in ABLATIONS:
         row = load_config(StudentRecipe, config)
-        agent = load_agent_class(f"student-abl-{config.stem}")
-        assert agent.recipe == f"configs/ablations/{config.name}"
-        assert row.output == f"agents/weights/{agent.weights_file}" and row.run_dir == f"runs/ablations/{config.stem}"
+        assert row.output == f"agents/weights/student-abl-{config.stem}.safetensors"
+        assert row.run_dir == f"runs/ablations/{config.stem}"
         outputs.add(row.output)
         assert row.rounds == full.rounds and row.data_from == full.data_from
         terms = set(config.stem.split("-"))
@@ -75,6 +73,19 @@ def test_each_student_ablation_differs_from_the_full_row_in_what_its_agent_says_
                 config.stem
             ]
     assert len(outputs) == len(ABLATIONS)
+
+
+def test_every_registered_student_ablation_ships_the_weights_its_recipe_trains():
+    from agents.distilldrive.agent import WEIGHTS
+    from simbench.agent import load_agent_class, registered_agents
+
+    rows = [name for name in registered_agents() if name.startswith("student-abl-")]
+    assert len(rows) >= 8  # the 2^3 table at least
+    for name in rows:
+        agent = load_agent_class(name)
+        recipe = read_recipe(CONFIGS.parent / agent.recipe)
+        assert agent.name == name and recipe["output"] == f"agents/weights/{agent.weights_file}"
+        assert (WEIGHTS / agent.weights_file).exists(), f"{name}: no shipped weights"
 
 
 def test_a_recipe_extends_its_base_key_by_key(tmp_path):

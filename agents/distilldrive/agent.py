@@ -245,15 +245,10 @@ StudentAblationKdGenAgent = _ablation("kd-gen", "KD and the generative module, n
 StudentAblationKdRlAgent = _ablation("kd-rl", "KD and RL, no generative module")
 StudentAblationGenRlAgent = _ablation("gen-rl", "the generative module and RL, no KD")
 StudentAblationKdGenRlAgent = _ablation("kd-gen-rl", "KD, the generative module and RL (the full recipe)")
-# The distillation terms alone and in pairs (generative module and RL on), zeta, the matching
+# The distillation terms alone (generative module and RL on)
 StudentAblationKdEnAgent = _ablation("kd-en", "KD by L_en only")
 StudentAblationKdDeAgent = _ablation("kd-de", "KD by L_de only")
 StudentAblationKdClsAgent = _ablation("kd-cls", "KD by L_cls only")
-StudentAblationKdEnDeAgent = _ablation("kd-en-de", "KD by L_en and L_de")
-StudentAblationKdEnClsAgent = _ablation("kd-en-cls", "KD by L_en and L_cls")
-StudentAblationKdDeClsAgent = _ablation("kd-de-cls", "KD by L_de and L_cls")
-StudentAblationZeta1Agent = _ablation("zeta1", "the full recipe with zeta 1.0")
-StudentAblationNoHungarianAgent = _ablation("no-hungarian", "the full recipe with a fixed query assignment")
 
 
 class EgoMLPAgent(Agent):
