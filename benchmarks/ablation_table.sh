@@ -1,16 +1,19 @@
 #!/usr/bin/env bash
-# The student's ablations (the 2^3 KD / generative module / RL table, the distillation terms alone and in pairs,
-# zeta, the matching): trains every row of configs/ablations/ (offline on the shipped student's collected rounds
-# in runs/student; a finished row is skipped, an interrupted one resumes), then plays each row in closed loop on
-# every scenario and in open loop, and writes both tables to OUT_DIR.
-# Needs runs/student: `simbench train student -c configs/student.yaml` makes it.
-# Usage: bash benchmarks/ablation_table.sh OUT_DIR [EPISODES] [OPEN_LOOP_EPISODES] [ROW ...]   (default: every row)
+# The student's ablation tables (the 2^3 KD / generative module / RL table, the distillation terms alone): for each
+# row, trains it if its weights are missing (configs/ablations/ROW.yaml, offline on the shipped student's collected
+# rounds in runs/student, which `simbench train student -c configs/student.yaml` makes; an interrupted row resumes),
+# then plays agent student-abl-ROW in closed loop on every scenario and in open loop, and writes the tables to OUT_DIR.
+# Usage: bash benchmarks/ablation_table.sh OUT_DIR [EPISODES] [OPEN_LOOP_EPISODES] [ROW ...]
+# (default rows: every registered student-abl-ROW agent; a row of configs/ablations/ without one, e.g. zeta1, needs
+# its entry point in pyproject.toml, as the others have)
 set -euo pipefail
 out=${1:-ablation-run}
 episodes=${2:-50}
 open_loop_episodes=${3:-10}
 shift $(( $# < 3 ? $# : 3 ))
-if [ $# -gt 0 ]; then rows=("$@"); else rows=($(basename -s .yaml configs/ablations/*.yaml)); fi
+if [ $# -gt 0 ]; then rows=("$@"); else
+  rows=($(python -c "from simbench.agent import registered_agents as r; print(*(n[12:] for n in r() if n.startswith('student-abl-')))"))
+fi
 scenarios=(highway merge roundabout intersection sumo-merge sumo-intersection merge-dense intersection-dense
            sumo-merge-dense sumo-crossing)
 mkdir -p "$out"
