@@ -113,7 +113,7 @@ class StudentRecipe(Recipe):
             raise ValueError("rounds: at least one round")
         if self.data_from is not None:
             if any(spec.driver != "none" for spec in self.rounds):
-                raise ValueError("rounds: with data_from every round's driver must be 'none' (the data comes from that run)")
+                raise ValueError("rounds: with data_from every round's driver must be 'none' (that run has the data)")
         elif self.rounds[0].driver != "expert":
             raise ValueError("rounds: the first round's driver must be 'expert' (no student exists yet)")
         return self
