@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 from collections import defaultdict
+from itertools import combinations
 from pathlib import Path
 
 import numpy as np
@@ -24,10 +25,6 @@ FACTORS = ("kd", "gen", "rl")
 FULL = "kd-gen-rl"
 
 
-def terms_of(row: str) -> frozenset[str]:
-    return frozenset() if row == "none" else frozenset(row.split("-"))
-
-
 def row_name(terms: frozenset[str]) -> str:
     return "-".join(f for f in FACTORS if f in terms) or "none"
 
@@ -35,10 +32,9 @@ def row_name(terms: frozenset[str]) -> str:
 def main_effect(pdms: dict[str, dict[tuple[str, int], float]], factor: str) -> tuple[float, float, float] | None:
     """Mean over the 2^3 table's four pairs (with factor, without) of the paired PDMS difference, per scenario
     and seed; None unless all eight rows ran on the same scenes."""
-    pairs = []
-    for rest in range(4):
-        others = frozenset(f for i, f in enumerate(f for f in FACTORS if f != factor) if rest >> i & 1)
-        pairs.append((row_name(others | {factor}), row_name(others)))
+    rest = [f for f in FACTORS if f != factor]
+    kept = [frozenset(terms) for n in range(len(rest) + 1) for terms in combinations(rest, n)]  # all subsets
+    pairs = [(row_name(others | {factor}), row_name(others)) for others in kept]
     rows = [row for pair in pairs for row in pair]
     if any(row not in pdms for row in rows):
         return None

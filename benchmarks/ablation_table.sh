@@ -12,7 +12,7 @@ episodes=${2:-50}
 open_loop_episodes=${3:-10}
 shift $(( $# < 3 ? $# : 3 ))
 if [ $# -gt 0 ]; then rows=("$@"); else
-  rows=($(python -c "from simbench.agent import registered_agents as r; print(*(n[12:] for n in r() if n.startswith('student-abl-')))"))
+  rows=($(python -c "from simbench.agent import registered_agents as r; print(*(n.removeprefix('student-abl-') for n in r() if n.startswith('student-abl-')))"))
 fi
 scenarios=(highway merge roundabout intersection sumo-merge sumo-intersection merge-dense intersection-dense
            sumo-merge-dense sumo-crossing)

@@ -3,6 +3,7 @@ and one tiny online-distillation schedule end to end (collect -> distil -> resum
 
 from __future__ import annotations
 
+import csv
 from pathlib import Path
 
 import numpy as np
@@ -274,11 +275,10 @@ def test_an_ablation_trains_from_scratch_on_another_runs_collected_rounds(tmp_pa
     load_trainer("student")(tiny_recipe(tmp_path, "source", **small, **source), None)
     offline = {"data_from": str(tmp_path / "source"), "rounds": [{"driver": "none", "epochs": 1}]}
     load_trainer("student")(tiny_recipe(tmp_path, "row", **small, **offline), None)
-    source_log = (tmp_path / "source" / "log.csv").read_text().splitlines()
-    row_log = (tmp_path / "row" / "log.csv").read_text().splitlines()
-    frames = source_log[0].split(",").index("train_frames")
-    assert row_log[1].split(",")[row_log[0].split(",").index("train_frames")] == source_log[-1].split(",")[frames]
-    assert int(source_log[-1].split(",")[frames]) > int(source_log[1].split(",")[frames])  # both rounds' frames
+    source_frames = [int(r["train_frames"]) for r in csv.DictReader(open(tmp_path / "source" / "log.csv"))]
+    row_frames = [int(r["train_frames"]) for r in csv.DictReader(open(tmp_path / "row" / "log.csv"))]
+    assert row_frames == [source_frames[-1]]
+    assert source_frames[-1] > source_frames[0]  # both collected rounds' frames
     assert sorted(p.name for p in (tmp_path / "row").iterdir()) == ["log.csv", "round0.safetensors"]
 
     with pytest.raises(UserError, match="no collected rounds"):
