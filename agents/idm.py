@@ -17,13 +17,16 @@ from agents.planning import (
 )
 from simbench.agent import Agent, AgentInput
 from simbench.control import Plan
-from simbench.geometry import project_on_polyline
 from simbench.world import World
 
 
-def idm_accel(path: LanePath, world: World, params: IDMParams = IDMParams()) -> float:
-    """The IDM acceleration the ego would have now on this path."""
-    gap, leader_speed = path.leader(world)
+def idm_accel(path: LanePath, world: World, params: IDMParams = IDMParams(), free_road: bool = False) -> float:
+    """The IDM acceleration the ego would have now on this path; with ``free_road``, as if nothing were ahead.
+
+    The free-road value bounds the other from above, bit for bit: a leader only subtracts its interaction
+    term (a square) before a clip, a sum and a maximum, all non-decreasing in it.
+    """
+    gap, leader_speed = (np.inf, 0.0) if free_road else path.leader(world)
     stations, speeds = idm_rollout(
         path, world.ego.speed, np.array([np.inf]), gap, leader_speed, horizon_s=0.1, params=params
     )
@@ -54,21 +57,26 @@ class IDMAgent(Agent):
             own = idm_accel(path, world, self.params)
             for other in neighbour_lanes(world, lane):
                 candidate = lane_path(world, other)
-                if idm_accel(candidate, world, self.params) - own > self.gain_threshold and self._safe(
-                    candidate, world
-                ):
+                if self._gains(candidate, world, own) and self._safe(candidate, world):
                     path, self._target_lane = candidate, other
                     break
         gap, leader_speed = path.leader(world)
         stations, _ = idm_rollout(path, world.ego.speed, np.array([np.inf]), gap, leader_speed, params=self.params)
         return Plan(plan_from_world_poses(world, poses_along(path, stations, lateral_rate(world, path))[0]))
 
+    def _gains(self, candidate: LanePath, world: World, own: float) -> bool:
+        """MOBIL's incentive: the candidate lane's acceleration beats ours by the threshold. Its leader search
+        is skipped where even a free road there would not (the answer is the same: the free road bounds it)."""
+        if not idm_accel(candidate, world, self.params, free_road=True) - own > self.gain_threshold:
+            return False
+        return idm_accel(candidate, world, self.params) - own > self.gain_threshold
+
     def _safe(self, path: LanePath, world: World) -> bool:
         """MOBIL's safety criterion: the vehicle behind in the target lane can keep its gap."""
         agents = world.agents
         if not len(agents):
             return True
-        station, lateral = project_on_polyline(agents.xy, path.points)
+        station, lateral = path.projector.project(agents.xy)  # project_on_polyline, segments cached
         behind = (station < path.ego_station) & (np.abs(lateral) < 0.5 * path.width) & (station > path.ego_station - 80)
         for index in np.nonzero(behind)[0]:
             gap = path.ego_station - station[index] - 0.5 * (world.ego.length + agents.length[index])

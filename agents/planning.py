@@ -92,7 +92,8 @@ class LanePath:
         gap, speed = self.stop_station - self.ego_station - 0.5 * world.ego.length, 0.0
         agents = world.agents
         if len(agents):
-            near = np.linalg.norm(agents.xy - world.ego.xy, axis=-1) < 150.0
+            dx, dy = agents.xy[:, 0] - world.ego.x, agents.xy[:, 1] - world.ego.y
+            near = np.sqrt(dx * dx + dy * dy) < 150.0  # np.linalg.norm(xy - ego, axis=-1): the same operations
             if near.any():
                 station, lateral = self.projector.project(agents.xy[near])
                 path_heading = np.interp(station, self.stations, self._unwrapped_headings)
@@ -117,7 +118,8 @@ def current_lane(world: World) -> int:
     """The lane under the ego centre best aligned with its heading (the nearest one when off-road)."""
     lanes = world.lanes
     member = _lanes_under(world, float(world.ego.x), float(world.ego.y))
-    on_route = np.isin(member, world.route.lanes)
+    route = set(world.route.lanes)
+    on_route = np.array([lane in route for lane in member.tolist()], dtype=bool)  # np.isin, without its ~10 us
     if on_route.any():  # at a fork, a connector that leaves the route (a roundabout exit) is not our lane
         member = member[on_route | (lanes.types[member] != LaneType.JUNCTION)]
     candidates = member if len(member) else np.arange(len(lanes))
@@ -492,11 +494,22 @@ def poses_along(path: LanePath, stations: np.ndarray, lateral_rate: float, dt: f
     offset, d_offset = lateral_profile(path.ego_offset, lateral_rate, t)
     centre, heading = path.projector.interpolate(stations.reshape(-1))  # interpolate_polyline(path.points, ...)
     centre, heading = centre.reshape(k, n_steps, 2), heading.reshape(k, n_steps)
-    normal = np.stack([-np.sin(heading), np.cos(heading)], -1)
-    xy = centre + offset[None, :, None] * normal
-    speed = np.maximum(np.gradient(stations, dt, axis=1), 0.5)
-    heading = heading + np.arctan2(d_offset[None], speed)
-    return np.concatenate([xy, heading[..., None]], -1)
+    poses = np.empty((k, n_steps, 3))
+    poses[..., 0] = centre[..., 0] + offset[None] * -np.sin(heading)  # centre + offset * the left normal
+    poses[..., 1] = centre[..., 1] + offset[None] * np.cos(heading)
+    speed = np.maximum(time_derivative(stations, dt), 0.5)
+    poses[..., 2] = heading + np.arctan2(d_offset[None], speed)
+    return poses
+
+
+def time_derivative(values: np.ndarray, dt: float) -> np.ndarray:
+    """``np.gradient(values, dt, axis=1)`` of [K, T >= 2] samples, its operations written out: central
+    differences inside, one-sided at both ends (np.gradient's generality costs more than the sums here)."""
+    rate = np.empty_like(values, dtype=float)
+    rate[:, 1:-1] = (values[:, 2:] - values[:, :-2]) / (2.0 * dt)
+    rate[:, 0] = (values[:, 1] - values[:, 0]) / dt
+    rate[:, -1] = (values[:, -1] - values[:, -2]) / dt
+    return rate
 
 
 def lateral_rate(world: World, path: LanePath) -> float:

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.planning import current_lane
+from agents.idm import idm_accel
+from agents.planning import current_lane, time_derivative
 from simbench.world import World
 
 
@@ -39,6 +40,7 @@ def test_float_rollout_and_pruned_neighbours_give_the_numpy_bits(monkeypatch) ->
             for other in [lane, *planning.neighbour_lanes(world, lane)]:
                 path = planning.lane_path(world, other)
                 gap, leader_speed = path.leader(world)
+                assert not idm_accel(path, world) > idm_accel(path, world, free_road=True)  # IDMAgent._gains
                 for speeds in targets:
                     fast = planning.idm_rollout(path, world.ego.speed, speeds, gap, leader_speed)
                     monkeypatch.setattr(planning, "FLOAT_ROLLOUT_MAX_TARGETS", 0)  # the vectorised rollout
@@ -63,3 +65,11 @@ def test_lanes_under_the_ego_match_lane_membership() -> None:
             point = line[rng.integers(len(line))] + rng.normal(size=2) * rng.choice([0.5, 2.0, 5.0])
             expected = np.nonzero(lanes.lane_membership(point[None])[0])[0]
             assert planning._lanes_under(world, float(point[0]), float(point[1])).tobytes() == expected.tobytes()
+
+
+def test_time_derivative_is_numpys_gradient() -> None:
+    rng = np.random.default_rng(1)
+    for shape in ((1, 80), (3, 2), (5, 17)):
+        values = np.cumsum(rng.uniform(0.0, 3.0, shape), axis=1)
+        for dt in (0.1, 0.25, 0.5):
+            assert time_derivative(values, dt).tobytes() == np.gradient(values, dt, axis=1).tobytes()
