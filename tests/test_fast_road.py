@@ -227,3 +227,20 @@ def test_sweep_and_prune_finds_the_all_pairs_candidates() -> None:
     vehicles[0].position = np.array([np.nan, 0.0])  # NaN: the vectorised rules (a candidate with everyone)
     assert _collision_candidates(vehicles, objects, 0.1) == _all_pairs_candidates(vehicles, objects, 0.1)
     assert found > 200
+
+
+def test_an_unchanged_map_stays_the_same_object_and_changes_no_episode() -> None:
+    """A reset that builds the same lane map and route as the episode before keeps the old objects (what is
+    cached per map carries over); a changed map does not, and the episode is the one a fresh backend plays."""
+    spec = load_scenario("merge")
+    backend = HighwayBackend(spec)
+    first, second = backend.reset(0), backend.reset(1)
+    assert second.lanes is first.lanes and second.route is first.route
+    fresh = HighwayBackend(spec)
+    expected = fresh.reset(1)
+    assert expected.lanes is not second.lanes
+    for _ in range(30):
+        world, expected = backend.step(Control(0.5, 0.01)), fresh.step(Control(0.5, 0.01))
+        assert world.agents.xy.tobytes() == expected.agents.xy.tobytes() and world.ego == expected.ego
+    motorway = HighwayBackend(load_scenario("highway"))
+    assert motorway.reset(0).lanes is not motorway.reset(1).lanes  # its lanes are cut around the ego's start

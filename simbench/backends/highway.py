@@ -305,8 +305,12 @@ class HighwayBackend:
         self._ids = {}
         self._id_counter = itertools.count()
         self._install_ego()
-        self.lanes, self._lane_keys = self._build_lane_map()
-        self.route = self._build_route(command)
+        # An unchanged map or route (every seed of most scenes) stays the very object of the episode before,
+        # so that what planners, observers and the scorer compute once per map carries over to this episode.
+        lanes, self._lane_keys = self._build_lane_map()
+        self.lanes = self.lanes if _same_lane_map(getattr(self, "lanes", None), lanes) else lanes
+        route = self._build_route(command)
+        self.route = self.route if _same_route(getattr(self, "route", None), route) else route
         self.signals = np.full(len(self.lanes), Signal.NONE, dtype=np.int8)
         return self._world()
 
@@ -474,3 +478,30 @@ class HighwayBackend:
 
     def close(self) -> None:
         self.env.close()
+
+
+def _same_arrays(a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...]) -> bool:
+    """Equal shapes, dtypes and bits (so -0.0 differs from 0.0, and NaN equals itself)."""
+    return len(a) == len(b) and all(
+        x.shape == y.shape and x.dtype == y.dtype and x.tobytes() == y.tobytes() for x, y in zip(a, b)
+    )
+
+
+def _same_lane_map(old: LaneMap | None, new: LaneMap) -> bool:
+    """Whether two lane maps hold the same lanes, bit for bit (all the rest of a LaneMap derives from these)."""
+    return (
+        old is not None
+        and old.ids == new.ids
+        and old.successors == new.successors
+        and _same_arrays((old.widths, old.types, old.speed_limits), (new.widths, new.types, new.speed_limits))
+        and _same_arrays(old.centerlines, new.centerlines)
+    )
+
+
+def _same_route(old: Route | None, new: Route) -> bool:
+    return (
+        old is not None
+        and old.lanes == new.lanes
+        and old.command == new.command
+        and _same_arrays((old.centerline,), (new.centerline,))
+    )
