@@ -1,5 +1,6 @@
-# Ablation of configs/teacher-bc.yaml (the teacher before DAgger) (no-recovery). Train: simbench train teacher -c configs/teacher-no-recovery.yaml
-# Data: simbench collect -s highway -s merge -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
+# Ablation of `teacher-bc`, round 0 of configs/teacher.yaml (the teacher before DAgger) (no-recovery). Train: simbench train teacher -c configs/teacher-no-recovery.yaml
+# Data: data/v2, the folder of round 0 of configs/teacher.yaml:
+#   simbench collect -s highway -s merge -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
 #         --episodes 40 --seed 0 --noise 0.3 --workers 2 --out data/v2
 data: data/v2
 output: agents/weights/teacher-no-recovery.safetensors

@@ -1,38 +1,113 @@
-# DistillDrive teacher (privileged, structured input) after sixteen DAgger rounds, the shipped `teacher`. Train: simbench train teacher -c configs/teacher.yaml
-# Fine-tunes round 15 (its weights and vocabulary) for 1 epoch at a lower learning rate on all the data so far,
-# with the crossings' and the roundabout's shards repeated and the braking frames weighted 4 times, as in round 15.
-# New in round 16: past-motion dropout (ChauffeurNet). In half of the training frames the decoder sees only the
-# current ego frame, not the three before it, so it cannot copy its own past motion. 1 epoch instead of 2 keeps
-# the twenty folders inside the 20 minutes.
-# The data of rounds 0-15: configs/teacher-dagger15.yaml. DAgger round 16, driven by the round-15 teacher
-# (configs/teacher-dagger15.yaml), and 80 more crossing episodes by the same driver:
-#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger15.safetensors simbench collect -s highway -s merge \
-#         -s roundabout -s intersection -s sumo-merge -s sumo-intersection \
-#         --episodes 40 --seed 800 --driver teacher --workers 2 --out data/v2-dagger16
-#   SIMBENCH_TEACHER_WEIGHTS=agents/weights/teacher-dagger15.safetensors simbench collect -s intersection \
-#         -s sumo-intersection --episodes 80 --seed 840 --driver teacher --workers 2 --out data/v2-dagger16-crossings
-data: [data/v2, data/v2-dagger, data/v2-dagger2, data/v2-dagger3, data/v2-dagger4, data/v2-dagger5, data/v2-dagger6, data/v2-dagger7, data/v2-dagger8, data/v2-dagger9, data/v2-dagger10, data/v2-dagger11, data/v2-dagger12, data/v2-dagger13, data/v2-dagger14, data/v2-dagger14-crossings, data/v2-dagger15, data/v2-dagger15-crossings, data/v2-dagger16, data/v2-dagger16-crossings]   # each folder split on its own
-oversample: {intersection: 3, sumo-intersection: 2, roundabout: 2}   # training shards of these scenarios repeated
-init: agents/weights/teacher-dagger15.safetensors   # paths are relative to the current folder (the checkout root)
-output: agents/weights/teacher.safetensors
-run_dir: runs/teacher
-seed: 0
-epochs: 1
-batch_size: 64
-lr: 0.0003
-threads: 2
-validation_share: 0.1
-history_dropout: 0.5   # share of training frames that see only the current ego frame (0 = none)
-model:
-  dim: 64
-  heads: 4
-  decoder_layers: 2
-loss:
-  trajectory_weight: 2.0
-  status_weight: 3.0
-  classification_weight: 0.5
-  classification: kl      # kl (0.9 / 0.05 soft labels) | focal (hard labels)
-  rl_weight: 1.0          # 0 = no RL status optimisation
-  gamma: 0.95
-  speed_range: [0.0, 30.0]
-  braking_frame_weight: 4.0   # trajectory and mode loss weight of the frames where the expert brakes (1 = none)
+# The DistillDrive teacher (privileged, structured input): its whole DAgger schedule, seventeen rounds, the last one
+# the shipped `teacher`. Train (collection included, resumable): simbench train teacher -c configs/teacher.yaml
+# Round 0 is behaviour cloning on the expert's episodes (30% with control noise, for recovery data): `teacher-bc`.
+# From round 1 on, the teacher of the round before drives and the expert labels every frame it visits (DAgger),
+# and the round trains on every folder collected so far, each folder split into training and validation on its own.
+# Every round writes its weights: a round whose file exists is done, so in a checkout with the shipped weights this
+# trains nothing; `--out FOLDER` runs the whole schedule from scratch under FOLDER. The shipped files were trained
+# round by round as the code evolved (docs/teacher-rounds.md): a run today collects with today's expert and
+# tracker, so it trains a teacher of this recipe, not those bytes. Each round's time: docs/teacher-results.md.
+run_dir: runs/teacher          # round k's log and checkpoints: runs/teacher/round<k>
+expert: pdm-closed
+scenarios: [highway, merge, roundabout, intersection, sumo-merge, sumo-intersection]
+workers: 2                     # collection processes
+train:                         # round 0's training recipe; a round's `train` changes it from that round on
+  seed: 0
+  epochs: 10
+  batch_size: 64
+  lr: 0.001
+  threads: 2
+  validation_share: 0.1
+  model:
+    dim: 64
+    heads: 4
+    decoder_layers: 2
+  loss:
+    trajectory_weight: 2.0
+    status_weight: 3.0
+    classification_weight: 0.5
+    classification: kl        # kl (0.9 / 0.05 soft labels) | focal (hard labels)
+    rl_weight: 1.0            # 0 = no RL status optimisation
+    gamma: 0.95
+    speed_range: [0.0, 30.0]
+rounds:
+  # Round 0: behaviour cloning, 10 epochs from scratch (vocabulary: k-means of the expert's plans).
+  - output: agents/weights/teacher-bc.safetensors
+    collect:
+      - {out: data/v2, driver: expert, episodes: 40, first_seed: 0, noise_fraction: 0.3}
+  # Rounds 1-5: 10 epochs from scratch on all the data so far.
+  - output: agents/weights/teacher-dagger1.safetensors
+    collect:
+      - {out: data/v2-dagger, driver: learner, episodes: 40, first_seed: 40}
+  - output: agents/weights/teacher-dagger2.safetensors
+    collect:
+      - {out: data/v2-dagger2, driver: learner, episodes: 40, first_seed: 80}
+  - output: agents/weights/teacher-dagger3.safetensors
+    collect:
+      - {out: data/v2-dagger3, driver: learner, episodes: 40, first_seed: 120}
+  - output: agents/weights/teacher-dagger4.safetensors
+    collect:
+      - {out: data/v2-dagger4, driver: learner, episodes: 40, first_seed: 160}
+  - output: agents/weights/teacher-dagger5.safetensors
+    collect:
+      - {out: data/v2-dagger5, driver: learner, episodes: 40, first_seed: 200}
+  # From round 6 on, a round fine-tunes the round before (its weights and vocabulary) for 3 epochs at a lower
+  # learning rate instead of 10 from scratch: a third of the cost as the data grows.
+  - output: agents/weights/teacher-dagger6.safetensors
+    fine_tune: true
+    train: {epochs: 3, lr: 0.0003}
+    collect:
+      - {out: data/v2-dagger6, driver: learner, episodes: 40, first_seed: 240}
+  - output: agents/weights/teacher-dagger7.safetensors
+    collect:
+      - {out: data/v2-dagger7, driver: learner, episodes: 40, first_seed: 280}
+  - output: agents/weights/teacher-dagger8.safetensors
+    collect:
+      - {out: data/v2-dagger8, driver: learner, episodes: 40, first_seed: 320}
+  # Round 9: the crossings' training shards are repeated, so that their rare decisions (slow down for the car
+  # from the side) weigh more against the motorway's many frames.
+  - output: agents/weights/teacher-dagger9.safetensors
+    train: {oversample: {intersection: 3, sumo-intersection: 2}}
+    collect:
+      - {out: data/v2-dagger9, driver: learner, episodes: 40, first_seed: 360}
+  - output: agents/weights/teacher-dagger10.safetensors
+    collect:
+      - {out: data/v2-dagger10, driver: learner, episodes: 40, first_seed: 400}
+  # Round 11: the frames where the expert brakes weigh 4 times in the trajectory and mode losses (the teacher
+  # slowed down in too few of them).
+  - output: agents/weights/teacher-dagger11.safetensors
+    train: {loss: {braking_frame_weight: 4.0}}
+    collect:
+      - {out: data/v2-dagger11, driver: learner, episodes: 40, first_seed: 440}
+  # Round 12: the roundabout's shards are repeated too (the teacher entered the ring too wide and left the road).
+  - output: agents/weights/teacher-dagger12.safetensors
+    train: {oversample: {intersection: 3, sumo-intersection: 2, roundabout: 2}}
+    collect:
+      - {out: data/v2-dagger12, driver: learner, episodes: 40, first_seed: 480}
+  # Round 13: 2 epochs instead of 3 (the validation seeds scored the same), inside 20 minutes as the data grows.
+  - output: agents/weights/teacher-dagger13.safetensors
+    train: {epochs: 2}
+    collect:
+      - {out: data/v2-dagger13, driver: learner, episodes: 40, first_seed: 520}
+  # Rounds 14-16 add 80 crossing episodes by the same driver. Round 14's code marks yellow lights as well as red
+  # ones in the observations (the expert stops for both); every earlier folder's sumo-intersection shards were
+  # collected again with that code, each by its round's driver.
+  - output: agents/weights/teacher-dagger14.safetensors
+    collect:
+      - {out: data/v2-dagger14, driver: learner, episodes: 40, first_seed: 560}
+      - {out: data/v2-dagger14-crossings, driver: learner, episodes: 80, first_seed: 600,
+         scenarios: [intersection, sumo-intersection]}
+  - output: agents/weights/teacher-dagger15.safetensors
+    collect:
+      - {out: data/v2-dagger15, driver: learner, episodes: 40, first_seed: 680}
+      - {out: data/v2-dagger15-crossings, driver: learner, episodes: 80, first_seed: 720,
+         scenarios: [intersection, sumo-intersection]}
+  # Round 16, the shipped `teacher`: past-motion dropout (ChauffeurNet). In half of the training frames the decoder
+  # sees only the current ego frame, so it cannot copy its own past motion; 1 epoch keeps the twenty folders inside
+  # 20 minutes.
+  - output: agents/weights/teacher.safetensors
+    train: {epochs: 1, history_dropout: 0.5}
+    collect:
+      - {out: data/v2-dagger16, driver: learner, episodes: 40, first_seed: 800}
+      - {out: data/v2-dagger16-crossings, driver: learner, episodes: 80, first_seed: 840,
+         scenarios: [intersection, sumo-intersection]}

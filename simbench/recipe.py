@@ -53,13 +53,16 @@ def read_recipe(path: str | Path, _seen: tuple[Path, ...] = ()) -> Any:
     base = read_recipe(base_path, (*_seen, path.resolve()))
     if not isinstance(base, dict):
         raise UserError(f"{base_path}: expected a mapping of fields (extended by {path})")
-    return _merge(base, data)
+    return merge_sections(base, data)
 
 
-def _merge(base: dict, override: dict) -> dict:
+def merge_sections(base: dict, override: dict) -> dict:
+    """override's mappings merged key by key over base's (nested sections too); any other value replaces base's."""
     merged = dict(base)
     for key, value in override.items():
-        merged[key] = _merge(base[key], value) if isinstance(value, dict) and isinstance(base.get(key), dict) else value
+        merged[key] = (
+            merge_sections(base[key], value) if isinstance(value, dict) and isinstance(base.get(key), dict) else value
+        )
     return merged
 
 

@@ -320,29 +320,42 @@ def test_weights_load_without_pickle_and_bad_files_are_user_errors(tmp_path):
         load_model(foreign)
 
 
-def _ships_weights(recipe: Path) -> bool:
-    """The recipe writes a file under agents/weights/ (a second training seed keeps its weights in its run_dir)."""
-    from simbench.recipe import read_recipe
-
-    return Path(read_recipe(recipe)["output"]).parts[:2] == ("agents", "weights")
-
-
-RECIPES = sorted(
-    p for p in (Path(__file__).parents[1] / "configs").glob("*.yaml") if p.name != "ppo.yaml" and _ships_weights(p)
-)
-
-
-@pytest.mark.parametrize("recipe", RECIPES, ids=lambda p: p.stem)
-def test_shipped_weights_were_trained_by_their_committed_recipe(recipe):
-    """The config each shipped file records equals the committed recipe that names it as output (apart from
-    where that run wrote its files): editing a recipe without retraining its weights fails here."""
-    from simbench.checkpoints import load_metadata
-    from simbench.recipe import read_recipe
+def _shipped_files(recipe: Path) -> list[tuple[str, dict]]:
+    """(weights file, the config it must record) of each file the recipe writes under agents/weights/: one, or
+    one per round of a schedule (a second training seed keeps its weights in its run_dir)."""
+    from agents.distilldrive.teacher_schedule import TeacherSchedule, round_recipes
+    from simbench.recipe import read_recipe, validate_config
 
     config = read_recipe(recipe)
-    recorded = load_metadata(Path(__file__).parents[1] / config["output"])["config"]
-    where = ("output", "run_dir")
-    assert {k: v for k, v in recorded.items() if k not in where} == {k: v for k, v in config.items() if k not in where}
+    if "rounds" in config and "train" in config:  # the teacher's schedule: each round's own recipe
+        rounds = round_recipes(validate_config(TeacherSchedule, config, str(recipe)), str(recipe), None)
+        files = [(round_recipe.output, round_config) for round_recipe, round_config in rounds]
+    else:
+        files = [(config["output"], config)]
+    return [(output, config) for output, config in files if Path(output).parts[:2] == ("agents", "weights")]
+
+
+SHIPPED = [
+    pytest.param(output, config, id=f"{recipe.stem}:{Path(output).stem}")
+    for recipe in sorted((Path(__file__).parents[1] / "configs").glob("*.yaml"))
+    if recipe.name != "ppo.yaml"
+    for output, config in _shipped_files(recipe)
+]
+
+
+@pytest.mark.parametrize(("output", "config"), SHIPPED)
+def test_shipped_weights_were_trained_by_their_committed_recipe(output, config):
+    """The config each shipped file records equals the committed recipe (or schedule round) that names it as
+    output, apart from where that run wrote its files: editing a recipe without retraining its weights fails here."""
+    from simbench.checkpoints import load_metadata
+
+    recorded = load_metadata(Path(__file__).parents[1] / output)["config"]
+
+    def essence(c: dict) -> dict:  # one data folder may be written as the folder alone
+        where = ("output", "run_dir")
+        return {k: [v] if k == "data" and isinstance(v, str) else v for k, v in c.items() if k not in where}
+
+    assert essence(recorded) == essence(config)
 
 
 def test_collect_train_run_pipeline(tmp_path, monkeypatch):
@@ -430,3 +443,80 @@ def test_shipped_weights_drive_an_episode(agent, tmp_path, monkeypatch):
     record = run_episode(Job(agent, "tests/data/merge-short.yaml", 0))
     assert record["failure"] is None, record["failure"]
     assert record["progress_m"] > 50.0  # it drives: 6 s at about 25 m/s
+
+
+def tiny_schedule(tmp_path: Path, **changes) -> Path:
+    """A two-round DAgger schedule on the 6-second merge: the expert drives round 0, round 0's teacher round 1."""
+    schedule = {
+        "run_dir": "runs/teacher",
+        "scenarios": [str(Path(__file__).parent / "data" / "merge-short.yaml")],
+        "workers": 1,
+        "train": {"seed": 0, "epochs": 1, "batch_size": 8, "validation_share": 0.5, "model": {"dim": 16, "heads": 2}},
+        "rounds": [
+            {
+                "output": "weights/round0.safetensors",
+                "collect": [{"out": "data/expert", "driver": "expert", "episodes": 2, "first_seed": 0}],
+            },
+            {
+                "output": "weights/round1.safetensors",
+                "fine_tune": True,
+                "train": {"lr": 1e-4},
+                "collect": [{"out": "data/dagger", "driver": "learner", "episodes": 2, "first_seed": 2}],
+            },
+        ],
+    } | changes
+    path = tmp_path / "schedule.yaml"
+    path.write_text(yaml.safe_dump(schedule))
+    return path
+
+
+def test_teacher_schedule_collects_trains_and_resumes_round_by_round(tmp_path, monkeypatch):
+    """One file runs the DAgger rounds: round 1's data is driven by round 0's weights, round 1 fine-tunes them on
+    both folders, each round records the recipe a file of its own would hold; a rerun trains nothing, a lost
+    round is trained again alone (its folders kept), and --out runs everything anew under another folder."""
+    from simbench.training import load_trainer
+
+    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path / "cache"))
+    monkeypatch.chdir(tmp_path)  # the schedule's paths are relative to the current folder
+    schedule = tiny_schedule(tmp_path)
+    train = load_trainer("teacher")
+    train(schedule, None)
+    manifest = json.loads(Path("data/dagger/manifest.json").read_text())
+    assert manifest["scenarios"]["merge-short"]["driver"] == "teacher"
+    first, second = load_weights(Path("weights/round0.safetensors")), load_weights(Path("weights/round1.safetensors"))
+    assert second[1]["config"]["init"] == "weights/round0.safetensors" and "init" not in first[1]["config"]
+    assert second[1]["config"]["data"] == ["data/expert", "data/dagger"] and second[1]["config"]["lr"] == 1e-4
+    assert torch.equal(first[0]["planner.anchors"], second[0]["planner.anchors"])  # fine-tuned: same vocabulary
+    assert Path("runs/teacher/round1/log.csv").exists()
+
+    before = {p: p.read_bytes() for p in Path("weights").iterdir()}
+    train(schedule, None)  # every round's file exists: nothing to do
+    assert {p: p.read_bytes() for p in Path("weights").iterdir()} == before
+    Path("weights/round1.safetensors").unlink()
+    shards = sorted(Path("data").rglob("*.npz"))
+    train(schedule, None)  # round 1 only, on the folders already there
+    assert Path("weights/round0.safetensors").read_bytes() == before[Path("weights/round0.safetensors")]
+    assert Path("weights/round1.safetensors").exists() and sorted(Path("data").rglob("*.npz")) == shards
+
+    train(schedule, tmp_path / "anew")
+    assert load_weights(tmp_path / "anew/weights/round1.safetensors")[1]["config"]["init"] == str(
+        tmp_path / "anew/weights/round0.safetensors"
+    )
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"rounds": [{"output": "w.safetensors", "fine_tune": True, "collect": []}]}, "round 0 has no round before"),
+        ({"train": {"seed": 0, "epochs": 1, "batch_size": 8, "data": "elsewhere"}}, "'data' is set by the schedule"),
+        ({"rounds": [{"output": "w.safetensors", "collect": []}]}, r"rounds\[0\]: no folder collected yet"),
+        ({"train": {"seed": 0, "epochs": 1, "batch_size": 8, "epoch": 3}}, r"rounds\[0\]: field 'epoch': unknown key"),
+    ],
+)
+def test_a_bad_schedule_stops_before_any_work(tmp_path, monkeypatch, change, message):
+    from simbench.training import load_trainer
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(UserError, match=message):
+        load_trainer("teacher")(tiny_schedule(tmp_path, **change), None)
+    assert not Path("data").exists() and not Path("weights").exists()

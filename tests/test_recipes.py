@@ -40,9 +40,14 @@ ABLATIONS = sorted((CONFIGS / "ablations").glob("*.yaml"))
     ids=lambda p: str(p.relative_to(CONFIGS)),
 )
 def test_every_shipped_recipe_loads(config):
+    from agents.distilldrive.teacher_schedule import TeacherSchedule, round_recipes
+
     trainer = "student" if "ablations" in config.parts else trainer_of(config)
-    recipe = load_config(recipe_of(trainer), config)
+    schedule = trainer == "teacher" and "rounds" in read_recipe(config)  # the teacher's DAgger rounds
+    recipe = load_config(TeacherSchedule if schedule else recipe_of(trainer), config)
     assert recipe.model_dump(exclude_unset=True).keys() == read_recipe(config).keys()
+    if schedule:
+        assert len(round_recipes(recipe, str(config), None)) == len(recipe.rounds)  # each round's recipe validates
 
 
 def test_each_student_ablation_switches_off_what_its_name_says():
@@ -119,10 +124,10 @@ def test_the_second_training_seed_differs_from_the_shipped_recipe_only_in_seed_a
 @pytest.mark.parametrize(
     "recipe, change, field, words",
     [
-        ("teacher", {"history_dropuot": 0.5}, "history_dropuot", "unknown key"),
-        ("teacher", {"epochs": "10"}, "epochs", "valid integer"),
-        ("teacher", {"validation_share": 1.5}, "validation_share", "less than 1"),
-        ("teacher", {"loss": {"gamma": 2.0}}, "loss.gamma", "less than or equal to 1"),
+        ("teacher-focal", {"history_dropuot": 0.5}, "history_dropuot", "unknown key"),
+        ("teacher-focal", {"epochs": "10"}, "epochs", "valid integer"),
+        ("teacher-focal", {"validation_share": 1.5}, "validation_share", "less than 1"),
+        ("teacher-focal", {"loss": {"gamma": 2.0}}, "loss.gamma", "less than or equal to 1"),
         ("ego-mlp", {"hidden": 0}, "hidden", "greater than 0"),
         ("ppo", {"ppo": {"learning_rat": 0.1}}, "ppo.learning_rat", "unknown key"),
         ("ppo", {"n_envs": 1.5}, "n_envs", "valid integer"),
@@ -134,7 +139,8 @@ def test_a_bad_field_exits_2_naming_the_file_and_the_field(tmp_path, recipe, cha
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump(config))
     out = tmp_path / "out"
-    result = CliRunner().invoke(app, ["train", recipe, "-c", str(path), "--out", str(out)])  # in-process: fast
+    trainer = trainer_of(CONFIGS / f"{recipe}.yaml")
+    result = CliRunner().invoke(app, ["train", trainer, "-c", str(path), "--out", str(out)])  # in-process: fast
     assert result.exit_code == 2, result.output
     assert f"{path}: field '{field}'" in result.stderr and words in result.stderr, result.stderr
     assert isinstance(result.exception, SystemExit) and not out.exists()

@@ -20,7 +20,6 @@ from typing import Literal
 import torch
 from pydantic import NonNegativeInt, PositiveFloat, PositiveInt, model_validator
 from pydantic.dataclasses import dataclass as pydantic_dataclass
-from rich.progress import Progress
 
 from agents.distilldrive.agent import load_model, load_weights
 from agents.distilldrive.data import StudentFrames, shard_paths, split
@@ -42,13 +41,13 @@ from agents.distilldrive.student import Student, StudentConfig
 from agents.distilldrive.train import (
     _progress,
     accumulate,
+    collect_with_progress,
     open_loop_metrics,
     save_state,
     seed_everything,
     select_modes,
     step,
 )
-from simbench.collect import collect
 from simbench.errors import UserError, make_folder
 from simbench.observe.bev import BevConfig
 from simbench.recipe import Recipe, read_recipe, validate_config
@@ -290,7 +289,19 @@ def train_student(config_path: Path, out: Path | None = None) -> None:
                 driver = None if spec.driver == "expert" else "student"
                 environment = {WEIGHTS_VARIABLE: str(run_dir / f"round{index - 1}.safetensors")} if driver else {}
                 if not checkpoint.exists() or not (data_dir / "manifest.json").exists():
-                    collect_round(recipe, spec, data_dir, driver, bev, environment, progress)
+                    collect_with_progress(
+                        recipe.scenarios,
+                        spec.episodes,
+                        spec.first_seed,
+                        data_dir,
+                        progress,
+                        expert=recipe.expert,
+                        driver=driver,
+                        noise_fraction=spec.noise_fraction,
+                        workers=recipe.workers,
+                        bev_config=bev,
+                        environment=environment,
+                    )
                 own_train, own_val = split_round(data_dir, recipe)
                 train_paths += own_train
                 val_paths += own_val
@@ -320,34 +331,6 @@ def train_student(config_path: Path, out: Path | None = None) -> None:
     summary = {"train_frames": float(rows[-1]["train_frames"]), "schedule_s": total_s}  # the last round's
     save_state(state, Path(recipe.output), metadata | {"model": asdict(trainer.student.cfg)} | summary)
     print(f"wrote {recipe.output}: {len(recipe.rounds)} rounds in {total_s / 60:.1f} min; log {log_path}")
-
-
-def collect_round(
-    recipe: StudentRecipe,
-    spec: CollectionRound,
-    data_dir: Path,
-    driver: str | None,
-    bev: BevConfig,
-    environment: dict[str, str],
-    progress: Progress,
-) -> None:
-    """Collect one round's episodes into data_dir (existing shards are kept: an interrupted round resumes)."""
-    jobs = len(recipe.scenarios) * spec.episodes
-    task = progress.add_task(f"  collecting ({driver or recipe.expert} drives)", total=jobs, status="")
-    collect(
-        recipe.scenarios,
-        spec.episodes,
-        spec.first_seed,
-        data_dir,
-        expert=recipe.expert,
-        noise_fraction=spec.noise_fraction,
-        workers=recipe.workers,
-        progress=lambda: progress.update(task, advance=1),
-        driver=driver,
-        bev_config=bev,
-        environment=environment,
-    )
-    progress.remove_task(task)
 
 
 def collected_rounds(run_dir: Path, source: str) -> list[Path]:

@@ -25,6 +25,7 @@ from agents.distilldrive.losses import LossConfig, StatusQNetworks, imitation_lo
 from agents.distilldrive.model import STATUS_SCALE, EgoMLP, Teacher, TeacherConfig
 from agents.distilldrive.recipes import EgoMLPRecipe, TeacherRecipe, TrainingRecipe
 from agents.distilldrive.vocab import build_vocabulary, command_modes
+from simbench.collect import collect
 from simbench.errors import UserError, make_folder
 from simbench.geometry import box_corners, boxes_overlap
 from simbench.observe.structured import STATUS_SPEED
@@ -93,6 +94,28 @@ def _progress() -> Progress:
     )
 
 
+def collect_with_progress(
+    scenarios: list[str],
+    episodes: int,
+    first_seed: int,
+    data_dir: Path,
+    progress: Progress,
+    **options: Any,
+) -> dict[str, Any]:
+    """simbench.collect.collect (options: expert, driver, noise_fraction, workers, bev_config, environment) with
+    a progress bar; existing shards are kept, so an interrupted collection resumes."""
+    task = progress.add_task(
+        f"  collecting ({options.get('driver') or options.get('expert')} drives)",
+        total=len(scenarios) * episodes,
+        status="",
+    )
+    manifest = collect(
+        scenarios, episodes, first_seed, data_dir, progress=lambda: progress.update(task, advance=1), **options
+    )
+    progress.remove_task(task)
+    return manifest
+
+
 def save_weights(module: torch.nn.Module, path: Path, metadata: dict[str, Any]) -> None:
     """safetensors: tensors and a JSON metadata string; loading it executes no code."""
     save_state(module.state_dict(), path, metadata)
@@ -106,17 +129,28 @@ def save_state(state: dict[str, torch.Tensor], path: Path, metadata: dict[str, A
 
 
 def train_teacher(config_path: Path, out: Path | None = None) -> None:
-    # -- config -----------------------------------------------------------------------------------
+    """One training run (configs/teacher-bc.yaml), or a whole DAgger schedule (configs/teacher.yaml: `rounds`)."""
     config = read_recipe(config_path)  # recorded in the weights as resolved
+    if isinstance(config, dict) and "rounds" in config:
+        from agents.distilldrive.teacher_schedule import train_schedule
+
+        train_schedule(config, config_path, out)
+        return
     recipe = validate_config(TeacherRecipe, config, str(config_path))
+    fit_teacher(recipe, config, _output_folders(recipe, config_path, out, "runs/teacher"), str(config_path))
+
+
+def fit_teacher(recipe: TeacherRecipe, config: dict, run_dir: Path, source: str) -> None:
+    """Train the teacher of a validated recipe (config: the recipe as read, recorded in the weights) into
+    run_dir (log, checkpoints) and recipe.output; source names the recipe in errors."""
+    # -- config -----------------------------------------------------------------------------------
     model_cfg, loss_cfg, vocabulary = recipe.model, recipe.loss, recipe.vocabulary_kind
-    run_dir = _output_folders(recipe, config_path, out, "runs/teacher")
     generator = seed_everything(recipe.seed)
     torch.set_num_threads(recipe.threads)
 
     # -- data and vocabulary ----------------------------------------------------------------------
     train_paths, val_paths = split_roots(recipe.data, recipe.validation_share, recipe.scenarios)
-    train_paths = oversample(train_paths, recipe.oversample, str(config_path))
+    train_paths = oversample(train_paths, recipe.oversample, source)
     train_set = FrameDataset(train_paths, recovery_data=recipe.recovery_data)
     val_set = FrameDataset(val_paths)
     print(f"train {len(train_set)} frames ({len(train_paths)} episodes), val {len(val_set)} frames")
@@ -132,7 +166,7 @@ def train_teacher(config_path: Path, out: Path | None = None) -> None:
             )
         )
     if recipe.init:  # fine-tune an earlier round: its weights and (by default) its vocabulary
-        model = _warm_start(Path(recipe.init), model_cfg, str(config_path))
+        model = _warm_start(Path(recipe.init), model_cfg, source)
         if vocabulary != "init":
             model.planner.anchors.copy_(anchors)
     else:
