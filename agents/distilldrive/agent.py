@@ -23,6 +23,9 @@ if TYPE_CHECKING:
 
 TRAINING_ONLY = ("qnets.", "adapter.")  # prefixes of tensors a weights file keeps for further training
 WEIGHTS = Path(str(resources.files("agents") / "weights"))  # shipped as package data
+# The shipped `teacher` and `student` load these files instead when set (a DAgger round's driver, say).
+TEACHER_WEIGHTS_VARIABLE = "SIMBENCH_TEACHER_WEIGHTS"
+STUDENT_WEIGHTS_VARIABLE = "SIMBENCH_STUDENT_WEIGHTS"
 A = TypeVar("A", bound=Agent)
 
 
@@ -78,7 +81,7 @@ class TeacherAgent(Agent):
 
         torch.set_num_threads(1)
         shipped = self.weights_file == TeacherAgent.weights_file
-        override = os.environ.get("SIMBENCH_TEACHER_WEIGHTS") if shipped else None
+        override = os.environ.get(TEACHER_WEIGHTS_VARIABLE) if shipped else None
         self.model, _ = load_model(Path(override or WEIGHTS / self.weights_file))
 
     def act(self, observation: AgentInput) -> Plan:
@@ -187,9 +190,7 @@ class StudentAgent(Agent):
         import torch
 
         torch.set_num_threads(1)
-        override = (
-            os.environ.get("SIMBENCH_STUDENT_WEIGHTS") if self.weights_file == StudentAgent.weights_file else None
-        )
+        override = os.environ.get(STUDENT_WEIGHTS_VARIABLE) if self.weights_file == StudentAgent.weights_file else None
         path = Path(override or WEIGHTS / self.weights_file)
         if not path.exists():
             raise UserError(f"no student weights at {path}: train them with `simbench train student -c {self.recipe}`")

@@ -21,7 +21,7 @@ import torch
 from pydantic import NonNegativeInt, PositiveFloat, PositiveInt, model_validator
 from pydantic.dataclasses import dataclass as pydantic_dataclass
 
-from agents.distilldrive.agent import load_model, load_weights
+from agents.distilldrive.agent import STUDENT_WEIGHTS_VARIABLE, load_model, load_weights
 from agents.distilldrive.data import StudentFrames, shard_paths, split
 from agents.distilldrive.distill import (
     DecoderAdapter,
@@ -52,8 +52,6 @@ from simbench.errors import UserError, make_folder
 from simbench.observe.bev import BevConfig
 from simbench.recipe import Recipe, read_recipe, validate_config
 from simbench.scenario import load_scenario
-
-WEIGHTS_VARIABLE = "SIMBENCH_STUDENT_WEIGHTS"  # the student agent loads these weights instead of the shipped
 
 
 @pydantic_dataclass(frozen=True)
@@ -287,7 +285,8 @@ def train_student(config_path: Path, out: Path | None = None) -> None:
             round_meta = metadata | {"model": asdict(trainer.student.cfg), "round": index}
             if spec.driver != "none":
                 driver = None if spec.driver == "expert" else "student"
-                environment = {WEIGHTS_VARIABLE: str(run_dir / f"round{index - 1}.safetensors")} if driver else {}
+                learner = str(run_dir / f"round{index - 1}.safetensors")
+                environment = {STUDENT_WEIGHTS_VARIABLE: learner} if driver else {}
                 if not checkpoint.exists() or not (data_dir / "manifest.json").exists():
                     collect_with_progress(
                         recipe.scenarios,

@@ -18,12 +18,12 @@ from typing import Any, Literal
 
 from pydantic import NonNegativeInt, PositiveInt, model_validator
 
+from agents.distilldrive.agent import TEACHER_WEIGHTS_VARIABLE
 from agents.distilldrive.recipes import Share, TeacherRecipe
 from agents.distilldrive.train import _progress, collect_with_progress, fit_teacher
 from simbench.errors import UserError, make_folder
 from simbench.recipe import Recipe, merge_sections, validate_config
 
-WEIGHTS_VARIABLE = "SIMBENCH_TEACHER_WEIGHTS"  # the teacher agent loads these weights instead of the shipped
 SET_BY_THE_SCHEDULE = ("data", "output", "run_dir", "init")
 
 
@@ -123,7 +123,7 @@ def train_schedule(config: dict, config_path: Path, out: Path | None) -> None:
                     driver=driver,
                     noise_fraction=collection.noise_fraction,
                     workers=schedule.workers,
-                    environment={WEIGHTS_VARIABLE: driver_weights} if driver else {},
+                    environment={TEACHER_WEIGHTS_VARIABLE: driver_weights} if driver else {},
                 )
         collected_s = time.perf_counter() - started
         if k not in missing:

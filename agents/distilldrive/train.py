@@ -129,10 +129,10 @@ def save_state(state: dict[str, torch.Tensor], path: Path, metadata: dict[str, A
 
 
 def train_teacher(config_path: Path, out: Path | None = None) -> None:
-    """One training run (configs/teacher-bc.yaml), or a whole DAgger schedule (configs/teacher.yaml: `rounds`)."""
+    """One training run (configs/teacher-focal.yaml, say), or a whole DAgger schedule (configs/teacher.yaml)."""
     config = read_recipe(config_path)  # recorded in the weights as resolved
     if isinstance(config, dict) and "rounds" in config:
-        from agents.distilldrive.teacher_schedule import train_schedule
+        from agents.distilldrive.teacher_schedule import train_schedule  # it builds on this module
 
         train_schedule(config, config_path, out)
         return
