@@ -60,11 +60,11 @@ class TeacherSchedule(Recipe):
         first = self.rounds[0]
         if first.fine_tune or any(c.driver == "learner" for c in first.collect):
             raise ValueError("rounds: round 0 has no round before it to fine-tune or to drive ('learner')")
-        for k, spec in enumerate(self.rounds):
-            fixed = [key for section in (self.train, spec.train) for key in section if key in SET_BY_THE_SCHEDULE]
-            if fixed:
-                where = "train" if k == 0 and fixed[0] in self.train else f"rounds[{k}].train"
-                raise ValueError(f"{where}: '{fixed[0]}' is set by the schedule (the round's folders and weights)")
+        sections = [("train", self.train)] + [(f"rounds[{k}].train", spec.train) for k, spec in enumerate(self.rounds)]
+        for where, section in sections:
+            for key in SET_BY_THE_SCHEDULE:
+                if key in section:
+                    raise ValueError(f"{where}: '{key}' is set by the schedule (the round's folders and weights)")
         return self
 
 
