@@ -4,8 +4,8 @@
 # rounds in runs/student, which `simbench train student -c configs/student.yaml` makes; an interrupted row resumes),
 # then plays agent student-abl-ROW in closed loop on every scenario and in open loop, and writes the tables to OUT_DIR.
 # Usage: bash benchmarks/ablation_table.sh OUT_DIR [EPISODES] [OPEN_LOOP_EPISODES] [ROW ...]
-# (default rows: every registered student-abl-ROW agent; a row of configs/ablations/ without one, e.g. zeta1, needs
-# its entry point in pyproject.toml, as the others have)
+# (default rows: every registered student-abl-ROW agent, one per configs/ablations/ROW.yaml; a new row needs its
+# entry point in pyproject.toml, as the others have)
 set -euo pipefail
 out=${1:-ablation-run}
 episodes=${2:-50}

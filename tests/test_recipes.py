@@ -85,7 +85,7 @@ def test_every_registered_student_ablation_ships_the_weights_its_recipe_trains()
     from simbench.agent import load_agent_class, registered_agents
 
     rows = [name for name in registered_agents() if name.startswith("student-abl-")]
-    assert len(rows) >= 8  # the 2^3 table at least
+    assert sorted(rows) == sorted(f"student-abl-{config.stem}" for config in ABLATIONS)  # every row is an agent
     for name in rows:
         agent = load_agent_class(name)
         recipe = read_recipe(CONFIGS.parent / agent.recipe)

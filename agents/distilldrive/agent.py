@@ -250,6 +250,14 @@ StudentAblationKdGenRlAgent = _ablation("kd-gen-rl", "KD, the generative module 
 StudentAblationKdEnAgent = _ablation("kd-en", "KD by L_en only")
 StudentAblationKdDeAgent = _ablation("kd-de", "KD by L_de only")
 StudentAblationKdClsAgent = _ablation("kd-cls", "KD by L_cls only")
+# The distillation terms in pairs, and the full recipe with zeta 1.0 or a fixed matching instead of the Hungarian
+StudentAblationKdEnDeAgent = _ablation("kd-en-de", "KD by L_en and L_de (no L_cls)")
+StudentAblationKdEnClsAgent = _ablation("kd-en-cls", "KD by L_en and L_cls (no L_de)")
+StudentAblationKdDeClsAgent = _ablation("kd-de-cls", "KD by L_de and L_cls (no L_en)")
+StudentAblationZeta1Agent = _ablation("zeta1", "the full recipe, the generative module's training noise at zeta 1.0")
+StudentAblationNoHungarianAgent = _ablation(
+    "no-hungarian", "the full recipe, agent queries assigned to the nearest agents in order (no Hungarian matching)"
+)
 
 
 class EgoMLPAgent(Agent):

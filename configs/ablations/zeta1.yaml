@@ -1,7 +1,6 @@
 # Student ablation row "zeta1": the generative module's training noise at zeta = 1.0 instead of 0.5; all else as
 # the full row (see kd-gen-rl.yaml). Train: simbench train student -c configs/ablations/zeta1.yaml
-# Not trained yet, so not a registered agent: after training, play it with
-# SIMBENCH_STUDENT_WEIGHTS=agents/weights/student-abl-zeta1.safetensors simbench run --agent student ...
+# Play it: simbench run --agent student-abl-zeta1 ...
 extends: kd-gen-rl.yaml
 output: agents/weights/student-abl-zeta1.safetensors
 run_dir: runs/ablations/zeta1
