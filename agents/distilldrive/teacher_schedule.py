@@ -91,10 +91,12 @@ def round_recipes(schedule: TeacherSchedule, source: str, root: Path | None) -> 
 
 
 def _moved(path: str, root: Path | None) -> str:
+    """A recipe path (relative to the current folder) under root, where --out gave one."""
     return path if root is None or Path(path).is_absolute() else str(root / path)
 
 
 def train_schedule(config: dict, config_path: Path, out: Path | None) -> None:
+    """Run the schedule read from config_path (config: as read), from its first round without a weights file."""
     # -- schedule and every round's recipe, checked before any work -------------------------------------------
     schedule = validate_config(TeacherSchedule, config, str(config_path))
     recipes = round_recipes(schedule, str(config_path), out)
