@@ -323,11 +323,11 @@ def test_weights_load_without_pickle_and_bad_files_are_user_errors(tmp_path):
 def _shipped_files(recipe: Path) -> list[tuple[str, dict]]:
     """(weights file, the config it must record) of each file the recipe writes under agents/weights/: one, or
     one per round of a schedule (a second training seed keeps its weights in its run_dir)."""
-    from agents.distilldrive.teacher_schedule import TeacherSchedule, round_recipes
+    from agents.distilldrive.teacher_schedule import TeacherSchedule, is_schedule, round_recipes
     from simbench.recipe import read_recipe, validate_config
 
     config = read_recipe(recipe)
-    if "rounds" in config and "train" in config:  # the teacher's schedule: each round's own recipe
+    if recipe.stem.startswith("teacher") and is_schedule(config):  # the teacher's schedule: each round's own recipe
         rounds = round_recipes(validate_config(TeacherSchedule, config, str(recipe)), str(recipe), None)
         files = [(round_recipe.output, round_config) for round_recipe, round_config in rounds]
     else:
@@ -520,3 +520,16 @@ def test_a_bad_schedule_stops_before_any_work(tmp_path, monkeypatch, change, mes
     with pytest.raises(UserError, match=message):
         load_trainer("teacher")(tiny_schedule(tmp_path, **change), None)
     assert not Path("data").exists() and not Path("weights").exists()
+
+
+def test_a_schedule_whose_weights_cannot_be_written_fails_before_collecting(tmp_path, monkeypatch):
+    from simbench.training import load_trainer
+
+    monkeypatch.chdir(tmp_path)
+    Path("blocker").write_text("a file where round 1's weights folder should be")
+    schedule = yaml.safe_load(tiny_schedule(tmp_path).read_text())
+    schedule["rounds"][1]["output"] = "blocker/round1.safetensors"
+    (tmp_path / "schedule.yaml").write_text(yaml.safe_dump(schedule))
+    with pytest.raises(UserError, match=r"rounds\[1\]: field 'output': cannot create the folder blocker"):
+        load_trainer("teacher")(tmp_path / "schedule.yaml", None)
+    assert not Path("data").exists()  # round 0 collected nothing: the check came first

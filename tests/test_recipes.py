@@ -40,10 +40,10 @@ ABLATIONS = sorted((CONFIGS / "ablations").glob("*.yaml"))
     ids=lambda p: str(p.relative_to(CONFIGS)),
 )
 def test_every_shipped_recipe_loads(config):
-    from agents.distilldrive.teacher_schedule import TeacherSchedule, round_recipes
+    from agents.distilldrive.teacher_schedule import TeacherSchedule, is_schedule, round_recipes
 
     trainer = "student" if "ablations" in config.parts else trainer_of(config)
-    schedule = trainer == "teacher" and "rounds" in read_recipe(config)  # the teacher's DAgger rounds
+    schedule = trainer == "teacher" and is_schedule(read_recipe(config))  # the teacher's DAgger rounds
     recipe = load_config(TeacherSchedule if schedule else recipe_of(trainer), config)
     assert recipe.model_dump(exclude_unset=True).keys() == read_recipe(config).keys()
     if schedule:

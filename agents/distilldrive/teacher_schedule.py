@@ -20,11 +20,16 @@ from pydantic import NonNegativeInt, PositiveInt, model_validator
 
 from agents.distilldrive.agent import TEACHER_WEIGHTS_VARIABLE
 from agents.distilldrive.recipes import Share, TeacherRecipe
-from agents.distilldrive.train import _progress, collect_with_progress, fit_teacher
+from agents.distilldrive.train import _output_folders, _progress, collect_with_progress, fit_teacher
 from simbench.errors import UserError, make_folder
 from simbench.recipe import Recipe, merge_sections, validate_config
 
 SET_BY_THE_SCHEDULE = ("data", "output", "run_dir", "init")
+
+
+def is_schedule(config: Any) -> bool:
+    """Whether a teacher recipe, as read, is a schedule of rounds (configs/teacher.yaml) rather than one run."""
+    return isinstance(config, dict) and "rounds" in config
 
 
 class TeacherCollection(Recipe):
@@ -97,7 +102,7 @@ def _moved(path: str, root: Path | None) -> str:
 
 def train_schedule(config: dict, config_path: Path, out: Path | None) -> None:
     """Run the schedule read from config_path (config: as read), from its first round without a weights file."""
-    # -- schedule and every round's recipe, checked before any work -------------------------------------------
+    # -- schedule, every round's recipe and the folders of the rounds to train, checked before any work --------
     schedule = validate_config(TeacherSchedule, config, str(config_path))
     recipes = round_recipes(schedule, str(config_path), out)
     missing = [k for k, (recipe, _) in enumerate(recipes) if not Path(recipe.output).exists()]
@@ -105,6 +110,9 @@ def train_schedule(config: dict, config_path: Path, out: Path | None) -> None:
         print(f"{config_path}: every round's weights exist (the last: {recipes[-1][0].output}); nothing to train")
         print("  (pass --out FOLDER to run the whole schedule from scratch there)")
         return
+    run_dirs = {
+        k: _output_folders(recipes[k][0], f"{config_path}: rounds[{k}]", None, schedule.run_dir) for k in missing
+    }
 
     # -- rounds -----------------------------------------------------------------------------------------------
     for k, (spec, (recipe, round_config)) in enumerate(zip(schedule.rounds, recipes)):
@@ -131,9 +139,7 @@ def train_schedule(config: dict, config_path: Path, out: Path | None) -> None:
         if k not in missing:
             print(f"round {k}: {recipe.output} exists; its folders are there for the rounds after it")
             continue
-        run_dir = make_folder(Path(recipe.run_dir), f"{config_path}: run_dir")
-        make_folder(Path(recipe.output).parent, f"{config_path}: rounds[{k}].output")
-        fit_teacher(recipe, round_config, run_dir, f"{config_path}: rounds[{k}]")
+        fit_teacher(recipe, round_config, run_dirs[k], f"{config_path}: rounds[{k}]")
         print(
             f"round {k}: collected in {collected_s:.0f} s, {time.perf_counter() - started:.0f} s in all; "
             f"wrote {recipe.output}"

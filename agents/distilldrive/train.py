@@ -32,13 +32,14 @@ from simbench.observe.structured import STATUS_SPEED
 from simbench.recipe import read_recipe, validate_config
 
 
-def _output_folders(recipe: TrainingRecipe, config_path: Path, out: Path | None, default_run_dir: str) -> Path:
+def _output_folders(recipe: TrainingRecipe, source: str | Path, out: Path | None, default_run_dir: str) -> Path:
     """Create the run folder (log, checkpoints) and the output weights' folder before any work, so that a
-    path that cannot be written fails at once rather than after training; returns the run folder."""
+    path that cannot be written fails at once rather than after training; returns the run folder. source names
+    the recipe in errors."""
     run_dir = make_folder(
-        Path(out or recipe.run_dir or default_run_dir), "--out" if out else f"{config_path}: field 'run_dir'"
+        Path(out or recipe.run_dir or default_run_dir), "--out" if out else f"{source}: field 'run_dir'"
     )
-    make_folder(Path(recipe.output).parent, f"{config_path}: field 'output'")
+    make_folder(Path(recipe.output).parent, f"{source}: field 'output'")
     return run_dir
 
 
@@ -131,9 +132,9 @@ def save_state(state: dict[str, torch.Tensor], path: Path, metadata: dict[str, A
 def train_teacher(config_path: Path, out: Path | None = None) -> None:
     """One training run (configs/teacher-focal.yaml, say), or a whole DAgger schedule (configs/teacher.yaml)."""
     config = read_recipe(config_path)  # recorded in the weights as resolved
-    if isinstance(config, dict) and "rounds" in config:
-        from agents.distilldrive.teacher_schedule import train_schedule  # it builds on this module
+    from agents.distilldrive.teacher_schedule import is_schedule, train_schedule  # it builds on this module
 
+    if is_schedule(config):
         train_schedule(config, config_path, out)
         return
     recipe = validate_config(TeacherRecipe, config, str(config_path))
