@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -502,6 +503,27 @@ def test_teacher_schedule_collects_trains_and_resumes_round_by_round(tmp_path, m
     assert load_weights(tmp_path / "anew/weights/round1.safetensors")[1]["config"]["init"] == str(
         tmp_path / "anew/weights/round0.safetensors"
     )
+
+
+def test_a_round_that_drops_the_earlier_folders_trains_and_collects_only_its_own(tmp_path, monkeypatch):
+    """A round under a new expert reads only the folders from it on: its recipe records them alone, and a run
+    that has to train it collects no earlier folder, even where they are missing."""
+    from simbench.training import load_trainer
+
+    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path / "cache"))
+    monkeypatch.chdir(tmp_path)
+    schedule = yaml.safe_load(tiny_schedule(tmp_path).read_text())
+    schedule["rounds"][1] |= {"drop_earlier_folders": True}
+    (tmp_path / "schedule.yaml").write_text(yaml.safe_dump(schedule))
+    train = load_trainer("teacher")
+    train(tmp_path / "schedule.yaml", None)
+    assert load_weights(Path("weights/round1.safetensors"))[1]["config"]["data"] == ["data/dagger"]
+
+    shutil.rmtree("data")
+    Path("weights/round1.safetensors").unlink()
+    train(tmp_path / "schedule.yaml", None)  # round 1 again: its own folder collected, round 0's not
+    assert Path("weights/round1.safetensors").exists()
+    assert Path("data/dagger/manifest.json").exists() and not Path("data/expert").exists()
 
 
 @pytest.mark.parametrize(

@@ -3,11 +3,12 @@
 Read top to bottom: schedule -> each round's training recipe -> rounds. Round k collects its folders (the
 expert drives round 0; later rounds the teacher of round k-1 drives and the expert labels every frame it
 visits), then trains on every folder collected so far, from scratch or fine-tuning round k-1's weights,
-with round 0's training recipe as each round's `train` section has changed it up to round k. Each round
-writes its own weights file. A round whose file exists is done, so an interrupted run resumes at the first
-missing file; the folders of the rounds before it are collected again (by their own drivers, whose weights
-exist) where missing, because the rounds that follow train on them. With --out every path of the schedule
-(folders, weights, logs) moves under that folder: a run from scratch beside the shipped files.
+with round 0's training recipe as each round's `train` section has changed it up to round k. A round may
+drop the earlier folders (when a new expert labels its data, the old labels would contradict it); the rounds
+after it then read the folders from it on. Each round writes its own weights file. A round whose file exists
+is done, so an interrupted run resumes at the first missing file; the earlier folders that a round to train
+reads are collected again (by their own drivers, whose weights exist) where missing. With --out every path
+of the schedule (folders, weights, logs) moves under that folder: a run from scratch beside the shipped files.
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ class TeacherRound(Recipe):
     output: str  # this round's weights (the last round's is the shipped teacher)
     collect: list[TeacherCollection] = []
     fine_tune: bool | None = None  # start from the round before's weights; None: as the round before (round 0: no)
+    drop_earlier_folders: bool = False  # train on the folders from this round on only (e.g. labelled by a new expert)
     train: dict[str, Any] = {}  # training-recipe fields that change from this round on
 
 
@@ -82,6 +84,7 @@ def round_recipes(schedule: TeacherSchedule, source: str, root: Path | None) -> 
     recipes = []
     for k, spec in enumerate(schedule.rounds):
         settings = merge_sections(settings, spec.train)
+        folders = [] if spec.drop_earlier_folders else folders
         folders += [_moved(c.out, root) for c in spec.collect]
         fine_tune = fine_tune if spec.fine_tune is None else spec.fine_tune
         if not folders:
@@ -113,15 +116,19 @@ def train_schedule(config: dict, config_path: Path, out: Path | None) -> None:
     run_dirs = {
         k: _output_folders(recipes[k][0], f"{config_path}: rounds[{k}]", None, schedule.run_dir) for k in missing
     }
+    needed = {folder for k in missing for folder in recipes[k][0].data}  # the folders the rounds to train read
 
     # -- rounds -----------------------------------------------------------------------------------------------
     for k, (spec, (recipe, round_config)) in enumerate(zip(schedule.rounds, recipes)):
         if k > missing[-1]:
             break
+        collections = [c for c in spec.collect if _moved(c.out, out) in needed]
+        if k not in missing and not collections:
+            continue
         started = time.perf_counter()
         driver_weights = recipes[k - 1][0].output if k else None
         with _progress() as progress:
-            for collection in spec.collect:
+            for collection in collections:
                 driver = None if collection.driver == "expert" else "teacher"
                 collect_with_progress(
                     collection.scenarios or schedule.scenarios,
