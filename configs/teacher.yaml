@@ -1,4 +1,4 @@
-# The DistillDrive teacher (privileged, structured input): its whole DAgger schedule, seventeen rounds, the last one
+# The DistillDrive teacher (privileged, structured input): its whole DAgger schedule, twenty rounds, the last one
 # the shipped `teacher`. Train (collection included, resumable): simbench train teacher -c configs/teacher.yaml
 # Round 0 is behaviour cloning on the expert's episodes (30% with control noise, for recovery data): `teacher-bc`.
 # From round 1 on, the teacher of the round before drives and the expert labels every frame it visits (DAgger),
@@ -102,12 +102,36 @@ rounds:
       - {out: data/v2-dagger15, driver: learner, episodes: 40, first_seed: 680}
       - {out: data/v2-dagger15-crossings, driver: learner, episodes: 80, first_seed: 720,
          scenarios: [intersection, sumo-intersection]}
-  # Round 16, the shipped `teacher`: past-motion dropout (ChauffeurNet). In half of the training frames the decoder
+  # Round 16: past-motion dropout (ChauffeurNet). In half of the training frames the decoder
   # sees only the current ego frame, so it cannot copy its own past motion; 1 epoch keeps the twenty folders inside
   # 20 minutes.
-  - output: agents/weights/teacher.safetensors
+  - output: agents/weights/teacher-dagger16.safetensors
     train: {epochs: 1, history_dropout: 0.5}
     collect:
       - {out: data/v2-dagger16, driver: learner, episodes: 40, first_seed: 800}
       - {out: data/v2-dagger16-crossings, driver: learner, episodes: 80, first_seed: 840,
          scenarios: [intersection, sumo-intersection]}
+  # Round 17, the first under the current tracker and the expert that gives way: the earlier folders were labelled
+  # by the earlier expert and are dropped. Round 16 drives 120 episodes of each of eight scenarios (the dense merge
+  # and crossing too) and 80 more of each crossing; the expert drives 60 with control noise, so that states the
+  # teacher no longer visits keep labels. 2 epochs; the dense crossing's shards repeated like the other crossing's.
+  - output: agents/weights/teacher-dagger17.safetensors
+    drop_earlier_folders: true
+    train: {epochs: 2, oversample: {intersection: 3, intersection-dense: 3, sumo-intersection: 2, roundabout: 2}}
+    collect:
+      - {out: data/v3-dagger17, driver: learner, episodes: 120, first_seed: 3200, scenarios: &eight [highway, merge,
+         merge-dense, roundabout, intersection, intersection-dense, sumo-merge, sumo-intersection]}
+      - {out: data/v3-expert, driver: expert, episodes: 60, first_seed: 3400, noise_fraction: 0.3, scenarios: *eight}
+      - {out: data/v3-dagger17-crossings, driver: learner, episodes: 80, first_seed: 3500,
+         scenarios: [intersection, intersection-dense, sumo-intersection]}
+  # Round 18: round 17 gives way on the sumo ramp as the new expert does and drifts off it at 9-10 m/s, a state
+  # round 16 never drove: it drives 100 episodes of each of the eight.
+  - output: agents/weights/teacher-dagger18.safetensors
+    collect:
+      - {out: data/v3-dagger18, driver: learner, episodes: 100, first_seed: 3600, scenarios: *eight}
+  # Round 19, the shipped `teacher`: round 18 enters the roundabout's ring too wide (as round 11 did), so its shards
+  # weigh 4 times.
+  - output: agents/weights/teacher.safetensors
+    train: {oversample: {intersection: 3, intersection-dense: 3, sumo-intersection: 2, roundabout: 4}}
+    collect:
+      - {out: data/v3-dagger19, driver: learner, episodes: 80, first_seed: 3700, scenarios: *eight}
