@@ -6,7 +6,7 @@
 # evaluation (1000-1099) or validation (2000-2049) seed.
 output: agents/weights/student.safetensors
 run_dir: runs/student         # round data, checkpoints, log.csv: a rerun resumes from here
-teacher: agents/weights/teacher.safetensors
+teacher: agents/weights/teacher-dagger16.safetensors  # round 16 of configs/teacher.yaml: the shipped students learnt from it
 expert: pdm-closed
 scenarios: [highway, merge, merge-dense, roundabout, intersection, intersection-dense, sumo-merge, sumo-intersection]
 seed: 0
