@@ -2,11 +2,13 @@
 # the shipped `teacher`. Train (collection included, resumable): simbench train teacher -c configs/teacher.yaml
 # Round 0 is behaviour cloning on the expert's episodes (30% with control noise, for recovery data): `teacher-bc`.
 # From round 1 on, the teacher of the round before drives and the expert labels every frame it visits (DAgger),
-# and the round trains on every folder collected so far, each folder split into training and validation on its own.
+# and the round trains on every folder collected so far (from round 17 on, those from round 17 on: the earlier ones
+# were labelled by the earlier expert), each folder split into training and validation on its own.
 # Every round writes its weights: a round whose file exists is done, so in a checkout with the shipped weights this
 # trains nothing; `--out FOLDER` runs the whole schedule from scratch under FOLDER. The shipped files were trained
 # round by round as the code evolved (docs/teacher-rounds.md): a run today collects with today's expert and
-# tracker, so it trains a teacher of this recipe, not those bytes. Each round's time: docs/teacher-results.md.
+# tracker, so it trains a teacher of this recipe, not those bytes. Each round's time: docs/teacher-results.md
+# (rounds 17-19: docs/teacher-rounds.md).
 run_dir: runs/teacher          # round k's log and checkpoints: runs/teacher/round<k>
 expert: pdm-closed
 scenarios: [highway, merge, roundabout, intersection, sumo-merge, sumo-intersection]
