@@ -59,7 +59,8 @@ SCORES = ["pdms", "epdms"]
 
 def read_results(paths: Iterable[str | Path]) -> list[dict[str, Any]]:
     """Episode records from JSONL files; a truncated last line (an interrupted run) is dropped with a warning.
-    A later record for the same (agent, scenario, seed, mode, traffic) replaces an earlier one."""
+    A later record for the same (agent, scenario, seed, mode, traffic) replaces an earlier one. Returned in that
+    key's order, not the order the episodes finished in, so that the bootstrap intervals of a rerun match."""
     records: dict[tuple, dict[str, Any]] = {}
     for path in paths:
         path = Path(path)
@@ -79,7 +80,7 @@ def read_results(paths: Iterable[str | Path]) -> list[dict[str, Any]]:
             if not all(key in record for key in ("agent", "scenario", "seed", "pdms")):
                 raise UserError(f"{path}: line {number} is not a simbench episode record")
             records[job_key(record)] = record
-    return list(records.values())
+    return [records[key] for key in sorted(records)]
 
 
 def repair_results(path: str | Path) -> list[dict[str, Any]]:

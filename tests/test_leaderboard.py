@@ -63,6 +63,21 @@ def test_intervals_bracket_the_mean_inside_the_unit_range() -> None:
     assert low < 0.75 < high  # the mean of the two means, not of the 25 values (0.6)
 
 
+def test_intervals_do_not_depend_on_the_order_the_episodes_finished_in(tmp_path) -> None:
+    import json
+
+    from simbench.leaderboard import read_results
+
+    rng = np.random.default_rng(0)
+    records = [record("a", "merge", seed, float(rng.uniform()), at_fault=seed % 7 == 0) for seed in range(40)]
+    boards = []
+    for name, order in (("in-order", records), ("as-finished", [records[i] for i in rng.permutation(40)])):
+        path = tmp_path / f"{name}.jsonl"
+        path.write_text("".join(json.dumps(r) + "\n" for r in order))
+        boards.append(build_leaderboard(read_results([path])))
+    assert boards[0] == boards[1]
+
+
 def test_paired_difference_by_seed() -> None:
     rng = np.random.default_rng(0)
     base = rng.uniform(0.3, 0.9, 30)
