@@ -1,4 +1,4 @@
-# The DistillDrive teacher (privileged, structured input): its whole DAgger schedule, twenty rounds, the last one
+# The DistillDrive teacher (privileged, structured input): its whole DAgger schedule, 21 rounds, the last one
 # the shipped `teacher`. Train (collection included, resumable): simbench train teacher -c configs/teacher.yaml
 # Round 0 is behaviour cloning on the expert's episodes (30% with control noise, for recovery data): `teacher-bc`.
 # From round 1 on, the teacher of the round before drives and the expert labels every frame it visits (DAgger),
@@ -8,7 +8,7 @@
 # trains nothing; `--out FOLDER` runs the whole schedule from scratch under FOLDER. The shipped files were trained
 # round by round as the code evolved (docs/teacher-rounds.md): a run today collects with today's expert and
 # tracker, so it trains a teacher of this recipe, not those bytes. Each round's time: docs/teacher-results.md
-# (rounds 17-19: docs/teacher-rounds.md).
+# (rounds 17-20: docs/teacher-rounds.md).
 run_dir: runs/teacher          # round k's log and checkpoints: runs/teacher/round<k>
 expert: pdm-closed
 scenarios: [highway, merge, roundabout, intersection, sumo-merge, sumo-intersection]
@@ -131,9 +131,12 @@ rounds:
   - output: agents/weights/teacher-dagger18.safetensors
     collect:
       - {out: data/v3-dagger18, driver: learner, episodes: 100, first_seed: 3600, scenarios: *eight}
-  # Round 19, the shipped `teacher`: round 18 enters the roundabout's ring too wide (as round 11 did), so its shards
-  # weigh 4 times.
-  - output: agents/weights/teacher.safetensors
+  # Round 19: round 18 enters the roundabout's ring too wide (as round 11 did), so its shards weigh 4 times.
+  - output: agents/weights/teacher-dagger19.safetensors
     train: {oversample: {intersection: 3, intersection-dense: 3, sumo-intersection: 2, roundabout: 4}}
     collect:
       - {out: data/v3-dagger19, driver: learner, episodes: 80, first_seed: 3700, scenarios: *eight}
+  # Round 20, the shipped `teacher`: round 19 drives 80 episodes of each of the eight.
+  - output: agents/weights/teacher.safetensors
+    collect:
+      - {out: data/v3-dagger20, driver: learner, episodes: 80, first_seed: 3800, scenarios: *eight}
