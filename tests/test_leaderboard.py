@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import csv
+import json
 
 import numpy as np
 import pytest
 
 from simbench.errors import UserError
-from simbench.leaderboard import CSV_COLUMNS, build_leaderboard, paired_difference, write_csv
+from simbench.leaderboard import CSV_COLUMNS, build_leaderboard, paired_difference, read_results, write_csv
 from simbench.scoring import EpisodeScore
 from simbench.stats import mean_interval, stratified_interval
 
@@ -64,10 +65,6 @@ def test_intervals_bracket_the_mean_inside_the_unit_range() -> None:
 
 
 def test_intervals_do_not_depend_on_the_order_the_episodes_finished_in(tmp_path) -> None:
-    import json
-
-    from simbench.leaderboard import read_results
-
     rng = np.random.default_rng(0)
     records = [record("a", "merge", seed, float(rng.uniform()), at_fault=seed % 7 == 0) for seed in range(40)]
     boards = []
