@@ -83,7 +83,7 @@ rounds:
       - {out: data/v2-dagger11, driver: learner, episodes: 40, first_seed: 440}
   # Round 12: the roundabout's shards are repeated too (the teacher entered the ring too wide and left the road).
   - output: agents/weights/teacher-dagger12.safetensors
-    train: {oversample: {intersection: 3, sumo-intersection: 2, roundabout: 2}}
+    train: {oversample: {roundabout: 2}}
     collect:
       - {out: data/v2-dagger12, driver: learner, episodes: 40, first_seed: 480}
   # Round 13: 2 epochs instead of 3 (the validation seeds scored the same), inside 20 minutes as the data grows.
@@ -119,7 +119,7 @@ rounds:
   # teacher no longer visits keep labels. 2 epochs; the dense crossing's shards repeated like the other crossing's.
   - output: agents/weights/teacher-dagger17.safetensors
     drop_earlier_folders: true
-    train: {epochs: 2, oversample: {intersection: 3, intersection-dense: 3, sumo-intersection: 2, roundabout: 2}}
+    train: {epochs: 2, oversample: {intersection-dense: 3}}
     collect:
       - {out: data/v3-dagger17, driver: learner, episodes: 120, first_seed: 3200, scenarios: &eight [highway, merge,
          merge-dense, roundabout, intersection, intersection-dense, sumo-merge, sumo-intersection]}
@@ -133,7 +133,7 @@ rounds:
       - {out: data/v3-dagger18, driver: learner, episodes: 100, first_seed: 3600, scenarios: *eight}
   # Round 19: round 18 enters the roundabout's ring too wide (as round 11 did), so its shards weigh 4 times.
   - output: agents/weights/teacher-dagger19.safetensors
-    train: {oversample: {intersection: 3, intersection-dense: 3, sumo-intersection: 2, roundabout: 4}}
+    train: {oversample: {roundabout: 4}}
     collect:
       - {out: data/v3-dagger19, driver: learner, episodes: 80, first_seed: 3700, scenarios: *eight}
   # Round 20, the shipped `teacher`: round 19 drives 80 episodes of each of the eight.
