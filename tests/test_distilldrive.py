@@ -246,6 +246,26 @@ def test_frame_weight_scales_only_its_frames(classification, field, mark_first_t
     assert weighted["il_status"] == pytest.approx(plain["il_status"])
 
 
+def test_axis_weights_scale_each_axis_of_the_trajectory_error():
+    """The trajectory term is the mean over (step, axis) of the weighted errors: a hand-built plan error of
+    1 m ahead, 0.5 m left and 0.1 rad on every step gives (1 + 0.5 + 0.1) / 3 plain and (1 + 4 x 0.5 + 2 x
+    0.1) / 3 with weights (1, 4, 2); the status and mode terms do not move."""
+    model = make_teacher().eval()
+    batch = synthetic_batch(4)
+    with torch.no_grad():
+        out = model(batch)
+    anchors = model.planner.anchors
+    best = target_modes(anchors, batch["expert_plan"], batch["command"])[:, 0]
+    trajectories = out["trajectories"].clone()
+    trajectories[torch.arange(4), best] = batch["expert_plan"] + torch.tensor([1.0, 0.5, 0.1])
+    out = out | {"trajectories": trajectories}
+    plain = imitation_loss(out, batch, anchors, LossConfig())[2]
+    weighted = imitation_loss(out, batch, anchors, LossConfig(axis_weights=(1.0, 4.0, 2.0)))[2]
+    assert plain["il_traj"] == pytest.approx(1.6 / 3, rel=1e-5)
+    assert weighted["il_traj"] == pytest.approx(3.2 / 3, rel=1e-5)
+    assert weighted["il_status"] == plain["il_status"] and weighted["il_cls"] == plain["il_cls"]
+
+
 @pytest.mark.parametrize(
     ("fields", "message"),
     [

@@ -33,6 +33,10 @@ class LossConfig:
     speed_range: tuple[NonNegativeFloat, PositiveFloat] = (0.0, 30.0)
     braking_frame_weight: PositiveFloat = 1.0  # trajectory and mode loss weight of frames where the expert brakes
     launch_frame_weight: PositiveFloat = 1.0  # the same for frames where the expert drives off from standing
+    # Weights of a plan's x (ahead), y (left) and heading errors in the trajectory L1. A lateral error of
+    # half a metre leaves a one-lane ramp while one of several metres ahead is harmless, and the plain L1
+    # (1, 1, 1) is dominated by the longitudinal term: larger y and heading weights buy lateral precision.
+    axis_weights: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = (1.0, 1.0, 1.0)
 
 
 def plan_brakes(plan: torch.Tensor, speed: torch.Tensor) -> torch.Tensor:
@@ -98,8 +102,8 @@ def focal_loss(logits: torch.Tensor, target: torch.Tensor, gamma: float = 2.0) -
 def imitation_loss(
     out: dict, batch: dict, anchors: torch.Tensor, cfg: LossConfig
 ) -> tuple[torch.Tensor, torch.Tensor, dict[str, float]]:
-    """IL = 2 L1(best mode's trajectory) + 3 L1(status) + 0.5 KL(soft labels || softmax over the command's six
-    modes); also the best modes.
+    """IL = 2 L1(best mode's trajectory; x, y and heading errors weighted by `axis_weights`) + 3 L1(status)
+    + 0.5 KL(soft labels || softmax over the command's six modes); also the best modes.
 
     The trajectory and mode terms are means over frames weighted by `frame_weights` (weights of 1: the
     paper's plain mean)."""
@@ -108,7 +112,10 @@ def imitation_loss(
     best = modes[:, 0]
     weight = frame_weights(plan, batch["status"][:, STATUS_SPEED], cfg)
     chosen = out["trajectories"][torch.arange(len(best)), best]
-    trajectory = ((chosen - plan).abs().mean((1, 2)) * weight).sum()
+    errors = (chosen - plan).abs()
+    if cfg.axis_weights != (1.0, 1.0, 1.0):  # multiplies nothing for the recipes without it: bit-exact as before
+        errors = errors * torch.tensor(cfg.axis_weights, dtype=errors.dtype)
+    trajectory = (errors.mean((1, 2)) * weight).sum()
     status = F.l1_loss(out["status"], batch["status"] / STATUS_SCALE)
     logits = command_logits(out["logits"], batch["command"])
     if cfg.classification == "kl":
