@@ -246,7 +246,7 @@ def test_frame_weight_scales_only_its_frames(classification, field, mark_first_t
     assert weighted["il_status"] == pytest.approx(plain["il_status"])
 
 
-def test_axis_and_step_weights_scale_the_trajectory_error():
+def test_axis_weights_scale_each_axis_of_the_trajectory_error():
     """The trajectory term is the mean over (step, axis) of the weighted errors: a hand-built plan error of
     1 m ahead, 0.5 m left and 0.1 rad on every step gives (1 + 0.5 + 0.1) / 3 plain and (1 + 4 x 0.5 + 2 x
     0.1) / 3 with weights (1, 4, 2); the status and mode terms do not move."""
@@ -264,25 +264,6 @@ def test_axis_and_step_weights_scale_the_trajectory_error():
     assert plain["il_traj"] == pytest.approx(1.6 / 3, rel=1e-5)
     assert weighted["il_traj"] == pytest.approx(3.2 / 3, rel=1e-5)
     assert weighted["il_status"] == plain["il_status"] and weighted["il_cls"] == plain["il_cls"]
-
-    # step weights, normalised to a mean of 1: an error of 1 m ahead on the first pose only, with weights
-    # (3, 1, ..., 1), counts 3 x 8 / 10 = 2.4 times in the mean over 8 poses x 3 axes
-    trajectories[torch.arange(4), best] = batch["expert_plan"]
-    trajectories[torch.arange(4), best, 0, 0] += 1.0
-    out = out | {"trajectories": trajectories}
-    first = LossConfig(step_weights=(3.0,) + (1.0,) * 7)
-    assert imitation_loss(out, batch, anchors, LossConfig())[2]["il_traj"] == pytest.approx(1 / 24, rel=1e-5)
-    assert imitation_loss(out, batch, anchors, first)[2]["il_traj"] == pytest.approx(2.4 / 24, rel=1e-5)
-
-
-def test_step_weights_need_one_value_per_pose(tmp_path):
-    from agents.distilldrive.recipes import TeacherRecipe
-    from simbench.recipe import load_config
-
-    recipe = tmp_path / "teacher.yaml"
-    recipe.write_text("output: t.safetensors\ndata: [data]\nloss: {step_weights: [2, 1, 1]}\n")
-    with pytest.raises(UserError, match="step_weights: 8 values, one per pose, got 3"):
-        load_config(TeacherRecipe, recipe)
 
 
 @pytest.mark.parametrize(

@@ -139,23 +139,6 @@ def test_status_memory_dead_reckons_a_constant_turn():
     assert float(memory[1, 0, 1]) > 0 > float(memory[2, 0, 1])  # a left turn came from the left of the arc
 
 
-def test_memory_dropout_leaves_the_status_memory_its_current_frame_alone():
-    """Past-motion dropout on the status memory leaves exactly the speed memory (the current frame), so a
-    dropped frame looks like one of the speed-memory rounds; the frames it keeps are untouched."""
-    from agents.distilldrive.student import current_frame_memory
-    from agents.distilldrive.train import drop_past_motion
-
-    status = torch.zeros(64, 10)
-    status[:, 5] = torch.linspace(-0.3, 0.3, 64)  # yaw rate
-    status[:, 6] = torch.linspace(1.0, 30.0, 64)  # speed
-    memory = status_memory(status)
-    dropped = drop_past_motion(memory, 0.5, torch.Generator().manual_seed(0))
-    hidden = (dropped[:, :-1] == 0).all(-1).all(-1)
-    assert 16 < int(hidden.sum()) < 48
-    torch.testing.assert_close(dropped[hidden], current_frame_memory(status)[hidden], rtol=0, atol=0)
-    torch.testing.assert_close(dropped[~hidden], memory[~hidden], rtol=0, atol=0)
-
-
 def test_student_shapes_and_deterministic_inference():
     student = make_student().eval()
     batch = bev_batch()
@@ -259,8 +242,7 @@ def test_the_imitation_arm_trains_without_the_teachers_targets(tmp_path, monkeyp
         "distill": {"kd_weight": 0.0},
         "rounds": [
             {"driver": "expert", "episodes": 2, "first_seed": 0, "epochs": 1},
-            # trains on round 0's data, collects nothing; half of its frames see only the current ego frame
-            {"driver": "none", "epochs": 1, "ego_memory": "status", "memory_dropout": 0.5},
+            {"driver": "none", "epochs": 1, "ego_memory": "status"},  # trains on round 0's data, collects nothing
         ],
     }
     load_trainer("student")(tiny_recipe(tmp_path, "student-il", **changes), None)
@@ -312,7 +294,6 @@ def test_an_ablation_trains_from_scratch_on_another_runs_collected_rounds(tmp_pa
         ({"driver": "none", "episodes": 3, "epochs": 1}, "driver 'none' collects 0 episodes"),
         ({"driver": "learner", "first_seed": 10, "epochs": 1}, "at least 1"),
         ({"driver": "none", "epochs": 1, "ego_memory": "past"}, "'speed' or 'status'"),
-        ({"driver": "none", "epochs": 1, "memory_dropout": 0.5}, "'speed' ego memory has no past frames to drop"),
     ],
 )
 def test_a_round_that_does_not_fit_its_driver_is_refused(tmp_path, round_, words):

@@ -37,15 +37,6 @@ class LossConfig:
     # half a metre leaves a one-lane ramp while one of several metres ahead is harmless, and the plain L1
     # (1, 1, 1) is dominated by the longitudinal term: larger y and heading weights buy lateral precision.
     axis_weights: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = (1.0, 1.0, 1.0)
-    # Weights of the 8 poses (0.5 s ... 4 s) in the same L1, normalised to a mean of 1. The tracker executes
-    # only the first 0.5 s of a plan before the next replaces it (pure pursuit aims about 0.6 s ahead), so the
-    # first poses decide the motion, and their errors are the smallest in metres: the plain mean
-    # hardly trains them.
-    step_weights: tuple[PositiveFloat, ...] = (1.0,) * PLAN_STEPS
-
-    def __post_init__(self) -> None:
-        if len(self.step_weights) != PLAN_STEPS:
-            raise ValueError(f"step_weights: {PLAN_STEPS} values, one per pose, got {len(self.step_weights)}")
 
 
 def plan_brakes(plan: torch.Tensor, speed: torch.Tensor) -> torch.Tensor:
@@ -111,7 +102,7 @@ def focal_loss(logits: torch.Tensor, target: torch.Tensor, gamma: float = 2.0) -
 def imitation_loss(
     out: dict, batch: dict, anchors: torch.Tensor, cfg: LossConfig
 ) -> tuple[torch.Tensor, torch.Tensor, dict[str, float]]:
-    """IL = 2 L1(best mode's trajectory; errors weighted by `axis_weights` and `step_weights`) + 3 L1(status)
+    """IL = 2 L1(best mode's trajectory; x, y and heading errors weighted by `axis_weights`) + 3 L1(status)
     + 0.5 KL(soft labels || softmax over the command's six modes); also the best modes.
 
     The trajectory and mode terms are means over frames weighted by `frame_weights` (weights of 1: the
@@ -124,9 +115,6 @@ def imitation_loss(
     errors = (chosen - plan).abs()
     if cfg.axis_weights != (1.0, 1.0, 1.0):  # multiplies nothing for the recipes without it: bit-exact as before
         errors = errors * torch.tensor(cfg.axis_weights, dtype=errors.dtype)
-    if len(set(cfg.step_weights)) > 1:
-        steps = torch.tensor(cfg.step_weights, dtype=errors.dtype)
-        errors = errors * (steps / steps.mean())[:, None]
     trajectory = (errors.mean((1, 2)) * weight).sum()
     status = F.l1_loss(out["status"], batch["status"] / STATUS_SCALE)
     logits = command_logits(out["logits"], batch["command"])

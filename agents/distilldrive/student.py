@@ -168,21 +168,10 @@ class Student(nn.Module):
             "motion": self.motion(instances).reshape(b, -1, PLAN_STEPS, 2) * 50.0,
         }
 
-    def ego_memory(self, status: torch.Tensor) -> torch.Tensor:
-        """[B, 10] status -> the ego memory [B, 4, 6] of the configured kind, unscaled."""
-        return EGO_MEMORY[self.cfg.ego_memory](status)
-
-    def plan(
-        self,
-        perception: dict,
-        status: torch.Tensor,
-        targets: dict | None = None,
-        memory: torch.Tensor | None = None,
-    ) -> dict:
+    def plan(self, perception: dict, status: torch.Tensor, targets: dict | None = None) -> dict:
         """The planning decoder on the perception's tokens and agent queries. targets (training, for the
         generative module's future branch): the expert's plan [B, 8, 3] and, per agent query, its matched
-        agent's future [B, Q, 8, 2] and whether it has one [B, Q]. memory: the ego memory to use instead of
-        the status's (training: with past-motion dropout)."""
+        agent's future [B, Q, 8, 2] and whether it has one [B, Q]."""
         tokens, instances = perception["bev_tokens"], perception["agent_features"]
         b = tokens.shape[0]
         kls: list[torch.Tensor] = []
@@ -202,7 +191,7 @@ class Student(nn.Module):
                 kls.extend(k for k in (kl, ego_kl) if k is not None)
                 return refined
 
-        memory = (self.ego_memory(status) if memory is None else memory) * EGO_SCALE
+        memory = EGO_MEMORY[self.cfg.ego_memory](status) * EGO_SCALE
         token_pad = torch.zeros(b, tokens.shape[1], dtype=torch.bool)
         agent_pad = torch.zeros(b, instances.shape[1], dtype=torch.bool)
         out = perception | self.planner(memory, instances, agent_pad, tokens, token_pad, refine=refine)

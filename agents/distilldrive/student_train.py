@@ -42,7 +42,6 @@ from agents.distilldrive.train import (
     _progress,
     accumulate,
     collect_with_progress,
-    drop_past_motion,
     open_loop_metrics,
     save_state,
     seed_everything,
@@ -78,9 +77,6 @@ class CollectionRound(Recipe):
     epochs: PositiveInt
     lr: PositiveFloat = 1e-3
     ego_memory: Literal["speed", "status"] | None = None  # None: keep the model's (or an earlier round's)
-    # Share of this round's training frames whose status memory shows only the current frame (the
-    # teacher's past-motion dropout): a planner that always sees its own turning learns to continue it.
-    memory_dropout: Share = 0.0
 
     @model_validator(mode="after")
     def _episodes_match_the_driver(self) -> CollectionRound:
@@ -117,14 +113,6 @@ class StudentRecipe(Recipe):
                 raise ValueError("rounds: with data_from every round's driver must be 'none' (that run has the data)")
         elif self.rounds[0].driver != "expert":
             raise ValueError("rounds: the first round's driver must be 'expert' (no student exists yet)")
-        memory = self.model.ego_memory
-        for index, spec in enumerate(self.rounds):
-            memory = spec.ego_memory or memory
-            if spec.memory_dropout > 0 and memory != "status":
-                raise ValueError(
-                    f"rounds.{index}.memory_dropout: the '{memory}' ego memory has no past frames to drop; "
-                    "set ego_memory: status on this round or an earlier one"
-                )
         return self
 
 
@@ -167,11 +155,8 @@ class Trainer:
                 own = {k.removeprefix(f"{name}."): v for k, v in state.items() if k.startswith(f"{name}.")}
             module.load_state_dict(own)
 
-    def losses(
-        self, batch: dict[str, torch.Tensor], memory: torch.Tensor | None = None
-    ) -> tuple[torch.Tensor, dict[str, float]]:
-        """The total loss of one batch and every term's value (unweighted), for the log. memory: the ego
-        memory in place of the status's (past-motion dropout)."""
+    def losses(self, batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, dict[str, float]]:
+        """The total loss of one batch and every term's value (unweighted), for the log."""
         recipe, d = self.recipe, self.recipe.distill
         perception = self.student.perceive(batch["bev"])
         targets = target_boxes(batch["agents"])
@@ -179,7 +164,7 @@ class Trainer:
         matches = match(perception["objectness"], perception["boxes"], targets, visible, d.hungarian)
         future, future_valid = matched_futures(matches, batch, recipe.model.agent_queries)
         plan_targets = {"expert_plan": batch["expert_plan"], "agent_future": future, "agent_future_valid": future_valid}
-        out = self.student.plan(perception, batch["status"], plan_targets, memory)
+        out = self.student.plan(perception, batch["status"], plan_targets)
         loss, best, terms = imitation_loss(out, batch, self.student.planner.anchors, recipe.loss)
         detection, motion = perception_loss(out, batch, matches, targets)
         loss = loss + d.detection_weight * detection + d.motion_weight * motion
@@ -227,10 +212,7 @@ class Trainer:
         for _ in range(spec.epochs):
             sums = {}
             for batch in frames.batches(data, self.recipe.batch_size, generator):
-                memory = None
-                if spec.memory_dropout > 0:
-                    memory = drop_past_motion(self.student.ego_memory(batch["status"]), spec.memory_dropout, generator)
-                loss, terms = self.losses(batch, memory)
+                loss, terms = self.losses(batch)
                 step(loss, optimizer, scheduler, params)
                 accumulate(sums, terms, len(batch["command"]))
                 progress.update(task, advance=1, status=f"loss {terms['total']:.3f}")
