@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The student's ablation tables (the 2^3 KD / generative module / RL table, the distillation terms alone): for each
-# row, trains it if its weights are missing (configs/ablations/ROW.yaml, offline on the shipped student's collected
-# rounds in runs/student, which `simbench train student -c configs/student.yaml` makes; an interrupted row resumes),
-# then plays agent student-abl-ROW in closed loop on every scenario and in open loop, and writes the tables to OUT_DIR.
+# row, trains it if its weights are missing (configs/ablations/ROW.yaml, offline on the collected rounds in
+# runs/student-round16, which `simbench train student -c configs/student-round16.yaml` makes; an interrupted row
+# resumes), then plays agent student-abl-ROW in closed loop on every scenario and in open loop, and writes the tables
+# to OUT_DIR.
 # Usage: bash benchmarks/ablation_table.sh OUT_DIR [EPISODES] [OPEN_LOOP_EPISODES] [ROW ...]
 # (default rows: every registered student-abl-ROW agent, one per configs/ablations/ROW.yaml; a new row needs its
 # entry point in pyproject.toml, as the others have)

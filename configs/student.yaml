@@ -6,7 +6,7 @@
 # evaluation (1000-1099) or validation (2000-2049) seed.
 output: agents/weights/student.safetensors
 run_dir: runs/student         # round data, checkpoints, log.csv: a rerun resumes from here
-teacher: agents/weights/teacher-dagger16.safetensors  # round 16 of configs/teacher.yaml: the shipped students learnt from it
+teacher: agents/weights/teacher.safetensors  # the shipped teacher (round 20 of configs/teacher.yaml)
 expert: pdm-closed
 scenarios: [highway, merge, merge-dense, roundabout, intersection, intersection-dense, sumo-merge, sumo-intersection]
 seed: 0
@@ -25,6 +25,9 @@ model:
   zeta: 0.5
 loss:
   rl_weight: 1.0
+  # x (ahead), y (left) and heading errors in the trajectory L1: a lateral error of half a metre leaves sumo-merge's
+  # 3.2 m ramp lane, one of metres ahead does not (docs/student-results.md, "Lateral weights")
+  axis_weights: [1.0, 3.0, 3.0]
 distill:
   kd_weight: 0.5              # over L_en + L_de + L_cls
   instance_weight: 1.0

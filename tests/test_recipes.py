@@ -55,7 +55,7 @@ def test_each_student_ablation_switches_off_what_its_name_says():
     from agents.distilldrive.student_train import StudentRecipe
 
     full = load_config(StudentRecipe, CONFIGS / "ablations" / "kd-gen-rl.yaml")
-    assert full.data_from == "runs/student" and all(spec.driver == "none" for spec in full.rounds)
+    assert full.data_from == "runs/student-round16" and all(spec.driver == "none" for spec in full.rounds)
     outputs = set()
     for config in ABLATIONS:
         row = load_config(StudentRecipe, config)
@@ -115,10 +115,18 @@ def test_a_bad_extends_names_the_file(tmp_path, text, words):
         read_recipe(tmp_path / "a.yaml")
 
 
-def test_the_second_training_seed_differs_from_the_shipped_recipe_only_in_seed_and_paths():
-    shipped, seed1 = read_recipe(CONFIGS / "student.yaml"), read_recipe(CONFIGS / "student-seed1.yaml")
-    differing = {key for key in shipped.keys() | seed1.keys() if shipped.get(key) != seed1.get(key)}
+def test_the_second_training_seed_differs_from_its_recipe_only_in_seed_and_paths():
+    base, seed1 = read_recipe(CONFIGS / "student-round16.yaml"), read_recipe(CONFIGS / "student-round16-seed1.yaml")
+    differing = {key for key in base.keys() | seed1.keys() if base.get(key) != seed1.get(key)}
     assert differing == {"seed", "output", "run_dir"}
+
+
+def test_the_shipped_student_differs_from_the_round16_recipe_in_teacher_and_lateral_weights():
+    """The shipped recipe is the round-16 one with the shipped teacher and the lateral weights, and nothing else."""
+    shipped, round16 = read_recipe(CONFIGS / "student.yaml"), read_recipe(CONFIGS / "student-round16.yaml")
+    differing = {key for key in shipped.keys() | round16.keys() if shipped.get(key) != round16.get(key)}
+    assert differing == {"teacher", "loss", "output", "run_dir"}
+    assert shipped["loss"] == round16["loss"] | {"axis_weights": [1.0, 3.0, 3.0]}
 
 
 @pytest.mark.parametrize(
