@@ -7,7 +7,7 @@
 # data so far. The same seeds as configs/student.yaml (5000-5799).
 output: agents/weights/student-il.safetensors
 run_dir: runs/student-il      # round data, checkpoints, log.csv: a rerun resumes from here
-teacher: agents/weights/teacher-dagger16.safetensors  # round 16 of configs/teacher.yaml: the shipped students learnt from it
+teacher: agents/weights/teacher-dagger16.safetensors  # round 16 of configs/teacher.yaml (the shipped student: round 20)
 expert: pdm-closed
 scenarios: [highway, merge, merge-dense, roundabout, intersection, intersection-dense, sumo-merge, sumo-intersection]
 seed: 0
