@@ -367,13 +367,14 @@ SHIPPED = [
 @pytest.mark.parametrize(("output", "config"), SHIPPED)
 def test_shipped_weights_were_trained_by_their_committed_recipe(output, config):
     """The config each shipped file records equals the committed recipe (or schedule round) that names it as
-    output, apart from where that run wrote its files: editing a recipe without retraining its weights fails here."""
+    output, apart from where that run wrote or read its files: editing a recipe without retraining its weights
+    fails here."""
     from simbench.checkpoints import load_metadata
 
     recorded = load_metadata(Path(__file__).parents[1] / output)["config"]
 
     def essence(c: dict) -> dict:  # one data folder may be written as the folder alone
-        where = ("output", "run_dir")
+        where = ("output", "run_dir", "data_from")  # where a run wrote its files, or read another run's
         return {k: [v] if k == "data" and isinstance(v, str) else v for k, v in c.items() if k not in where}
 
     assert essence(recorded) == essence(config)
