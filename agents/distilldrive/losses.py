@@ -112,9 +112,8 @@ def imitation_loss(
     best = modes[:, 0]
     weight = frame_weights(plan, batch["status"][:, STATUS_SPEED], cfg)
     chosen = out["trajectories"][torch.arange(len(best)), best]
-    errors = (chosen - plan).abs()
-    if cfg.axis_weights != (1.0, 1.0, 1.0):  # multiplies nothing for the recipes without it: bit-exact as before
-        errors = errors * torch.tensor(cfg.axis_weights, dtype=errors.dtype)
+    # multiplying by 1.0 is exact, so the default (1, 1, 1) is the plain L1 bit for bit
+    errors = (chosen - plan).abs() * torch.tensor(cfg.axis_weights, dtype=plan.dtype)
     trajectory = (errors.mean((1, 2)) * weight).sum()
     status = F.l1_loss(out["status"], batch["status"] / STATUS_SCALE)
     logits = command_logits(out["logits"], batch["command"])
