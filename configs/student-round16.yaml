@@ -1,7 +1,7 @@
-# The DistillDrive student as shipped until the lateral weights (configs/student.yaml) replaced it: distilled from
-# teacher round 16 with the plain trajectory L1. Kept because the training-seed spread (student-round16-seed1.yaml)
-# and the ablation rows (configs/ablations/, trained on this run's rounds) are measured on it. Not shipped; train
-# with simbench train student -c configs/student-round16.yaml
+# The DistillDrive student as shipped until the lateral weights replaced it: distilled from teacher round 16 with
+# the plain trajectory L1. The base of the shipped recipe (configs/student.yaml extends it), of the training-seed
+# spread (student-round16-seed1.yaml) and of the ablation rows (configs/ablations/, trained on this run's rounds).
+# Its own weights are not shipped; train with simbench train student -c configs/student-round16.yaml
 # Online distillation: round 0 the expert drives (30% of the episodes with control noise, for recovery data);
 # rounds 1-7 the student as trained so far drives and the expert labels every frame it visits (DAgger). After
 # each round the student trains on all the rounds' data so far. The frozen teacher gives the distillation
