@@ -361,12 +361,27 @@ class EpisodeRunner:
         return loop.trace(meta)
 
 
+# Sources a reference episode never runs (tests/test_runner.py checks both): the agents other than the expert, and
+# the BEV raster (the expert reads the World). Editing them, as every student experiment does, keeps the references.
+REFERENCE_INDEPENDENT = (
+    "agents/bev_rules.py",
+    "agents/constant_velocity.py",
+    "agents/distilldrive/",
+    "agents/idm.py",
+    "agents/ppo.py",
+    "simbench/observe/bev.py",
+)
+
+
 def source_digest(root: Path) -> str:
-    """Digest of the simbench, agents and scenarios sources (.py, .yaml, .xml, .netccfg) under root."""
+    """Digest of the simbench, agents and scenarios sources (.py, .yaml, .xml, .netccfg) under root that a
+    reference episode depends on (all but REFERENCE_INDEPENDENT)."""
     digest = hashlib.sha256(__version__.encode())
     for package in ("simbench", "agents", "scenarios"):
         for path in sorted((root / package).rglob("*")):
-            if path.suffix in (".py", ".yaml", ".xml", ".netccfg"):
+            if path.suffix in (".py", ".yaml", ".xml", ".netccfg") and not (
+                path.relative_to(root).as_posix().startswith(REFERENCE_INDEPENDENT)
+            ):
                 digest.update(str(path.relative_to(root)).encode())
                 digest.update(path.read_bytes())
     return digest.hexdigest()

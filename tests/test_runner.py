@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from test_scoring import two_lane_map
@@ -79,6 +82,33 @@ def test_source_digest_follows_the_sources_only(tmp_path):
     assert source_digest(tmp_path) == before  # build artefacts do not count
     source.write_text("GAIN = 2.0\n")
     assert source_digest(tmp_path) != before
+    before = source_digest(tmp_path)
+    (tmp_path / "agents" / "distilldrive").mkdir(parents=True)
+    (tmp_path / "agents" / "distilldrive" / "student.py").write_text("WIDTH = 64\n")
+    assert source_digest(tmp_path) == before  # a student's code: no reference episode runs it
+    (tmp_path / "agents" / "pdm_closed.py").write_text("HORIZON = 4.0\n")
+    assert source_digest(tmp_path) != before  # the expert's does
+
+
+def test_a_reference_episode_runs_none_of_the_sources_its_digest_leaves_out(tmp_path, monkeypatch):
+    """What REFERENCE_INDEPENDENT names must not run in a reference episode: importing the expert imports none of
+    those agents, and the episode never draws a raster."""
+    from simbench import runner
+    from simbench.observe.bev import BevRenderer
+    from simbench.scenario import load_scenario
+
+    code = "import sys, agents.pdm_closed, simbench.runner; print(' '.join(sys.modules))"
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    left_out = [p.removesuffix(".py").removesuffix("/").replace("/", ".") for p in runner.REFERENCE_INDEPENDENT]
+    assert not [m for m in loaded if m.startswith("agents.") and m.startswith(tuple(left_out))]
+
+    def no_raster(*args, **kwargs):
+        raise AssertionError("the reference episode drew a BEV raster")
+
+    monkeypatch.setattr(BevRenderer, "__call__", no_raster)
+    monkeypatch.setenv("SIMBENCH_CACHE", str(tmp_path))
+    trace = runner._play_reference(load_scenario(SHORT), 1)
+    assert trace.meta.get("failure") is None and len(trace) > 10
 
 
 def test_reference_cache_is_keyed_by_code_version(monkeypatch):
