@@ -1,5 +1,5 @@
 """Observation builders on one core: BEV frames per second at the default 128 x 128 and at the student's
-96 x 96 raster (nearest-pixel and anti-aliased), and structured frames per second (target >= 3000 each).
+96 x 96 raster, and structured frames per second (target >= 3000 each).
 
 Usage: python benchmarks/bench_observations.py [--scenario highway] [--frames 2000]
 """
@@ -32,7 +32,6 @@ def main() -> None:
     builders = (
         ("bev 128x128", BevRenderer()),
         ("bev 96x96 (student)", BevRenderer(BevConfig(size=96, resolution=0.75, ego_offset=0.27))),
-        ("bev 96x96 anti-aliased", BevRenderer(BevConfig(size=96, resolution=0.75, ego_offset=0.27, antialiased=True))),
         ("structured", StructuredObserver()),
     )
     for name, builder in builders:

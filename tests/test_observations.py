@@ -311,36 +311,3 @@ def test_observers_redraw_the_route_when_only_the_route_changes(history) -> None
     again = [*history[:-1], rerouted]
     assert not np.array_equal(structured_observer(again).lanes[..., -2], route_feature)
     assert not np.array_equal(renderer(again)[CHANNELS.index("route")], route_pixels)
-
-
-def _road_centroid(renderer: BevRenderer, world: World) -> float:
-    """Column centroid of the drivable pixels (grey levels weighted) over the rows 5-20 m ahead."""
-    drivable = renderer([world], 10.0)[CHANNELS.index("drivable")].astype(np.float64)
-    top, bottom = (int(renderer.to_pixels(np.array([ahead, 0.0]))[1]) for ahead in (20.0, 5.0))
-    rows = drivable[top:bottom]
-    columns = np.arange(rows.shape[1])
-    return float((rows * columns).sum() / rows.sum())
-
-
-def test_antialiased_raster_shows_an_offset_of_a_third_of_a_pixel(history) -> None:
-    """At 0.75 m per pixel, moving the ego 0.25 m to the left moves the road 1/3 pixel to the right in the
-    anti-aliased raster; the nearest-pixel raster can only move it by whole pixels (here: not at all)."""
-    world = history[-1]
-    shifted = dataclasses.replace(world, ego=dataclasses.replace(world.ego, y=world.ego.y + 0.25))
-    moves = {}
-    for antialiased in (False, True):
-        renderer = BevRenderer(BevConfig(96, 0.75, 0.27, antialiased=antialiased))
-        moves[antialiased] = _road_centroid(renderer, shifted) - _road_centroid(renderer, world)
-    assert moves[True] == pytest.approx(0.25 / 0.75, abs=0.05)
-    assert abs(moves[False] - 0.25 / 0.75) > 0.25
-
-
-def test_antialiased_raster_grey_only_in_the_map_shapes(history) -> None:
-    config = BevConfig(96, 0.75, 0.27, antialiased=True)
-    assert set(config.grey_channels) == {"drivable", "centerlines", "route", "speed_limit", "lane_direction"}
-    smooth, sharp = BevRenderer(config)(history, 10.0), BevRenderer(BevConfig(96, 0.75, 0.27))(history, 10.0)
-    shapes = [CHANNELS.index(name) for name in ("drivable", "centerlines", "route")]
-    assert not np.isin(smooth[shapes], (0, 255)).all()  # edge pixels hold the share of them a shape covers
-    assert np.abs(smooth[shapes].astype(int) - sharp[shapes]).mean() < 20  # the same shapes, softened
-    moving = [CHANNELS.index(name) for name in CHANNELS if name.startswith(("agents", "ego"))]
-    np.testing.assert_array_equal(smooth[moving], sharp[moving])

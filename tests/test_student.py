@@ -12,7 +12,6 @@ import torch
 import yaml
 
 from agents.distilldrive.agent import load_model, load_weights
-from agents.distilldrive.data import StudentFrames
 from agents.distilldrive.distill import (
     DecoderAdapter,
     Matches,
@@ -25,7 +24,7 @@ from agents.distilldrive.distill import (
 from agents.distilldrive.losses import LossConfig, speed_ranges
 from agents.distilldrive.model import TeacherConfig
 from agents.distilldrive.student import GenerativeModule, Student, StudentConfig, gaussian_kl, status_memory
-from simbench.observe.bev import CHANNELS, BevConfig
+from simbench.observe.bev import CHANNELS
 
 torch.set_num_threads(1)
 ROOT = Path(__file__).parents[1]
@@ -241,7 +240,6 @@ def test_the_imitation_arm_trains_without_the_teachers_targets(tmp_path, monkeyp
         "model": {"agent_queries": 4, "agent_layers": 1, "generative": False},
         "loss": {"rl_weight": 0.0},
         "distill": {"kd_weight": 0.0},
-        "bev": {"antialiased": True},
         "rounds": [
             {"driver": "expert", "episodes": 2, "first_seed": 0, "epochs": 1},
             {"driver": "none", "epochs": 1, "ego_memory": "status"},  # trains on round 0's data, collects nothing
@@ -258,16 +256,6 @@ def test_the_imitation_arm_trains_without_the_teachers_targets(tmp_path, monkeyp
     assert "kd_" not in header and "generative" not in header and "rl_" not in header
     model, _ = load_model(tmp_path / "student-il.safetensors")
     assert isinstance(model, Student) and model.cfg.ego_memory == "status"
-    assert metadata["bev"]["antialiased"]  # the raster this arm was trained on travels with it ...
-
-    # ... and its grey map shapes survive the compact frame store byte for byte (the rest is bit-packed)
-    shard = next((tmp_path / "student-il" / "round0" / "merge-short").glob("*.npz"))
-    frames = StudentFrames(None, BevConfig(**metadata["bev"]).grey_channels)
-    frames.add([shard])
-    stored = np.concatenate([batch["bev"].numpy() for batch in frames.batches(frames.select([shard]), 16, None)])
-    with np.load(shard) as data:
-        np.testing.assert_array_equal(stored, data["bev"])
-        assert not np.isin(data["bev"][:, CHANNELS.index("drivable")], (0, 255)).all()
 
 
 def test_an_ablation_trains_from_scratch_on_another_runs_collected_rounds(tmp_path, monkeypatch):

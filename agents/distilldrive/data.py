@@ -126,6 +126,8 @@ STUDENT_KEYS = (
     "agent_future_valid",
 )
 TEACHER_INPUTS = ("agents", "agent_mask", "lanes", "lane_mask", "lane_types", "ego_history")
+GREY = [CHANNELS.index(name) for name in GREY_CHANNELS]  # raster channels kept as bytes
+BINARY = [i for i in range(len(CHANNELS)) if i not in GREY]  # raster channels bit-packed
 
 
 class StudentFrames:
@@ -135,11 +137,8 @@ class StudentFrames:
     in place of the structured inputs themselves. A 96 x 96 frame takes about 52 KB
     (measured) instead of about 125 KB."""
 
-    def __init__(self, teacher: torch.nn.Module | None, grey_channels: tuple[str, ...] = GREY_CHANNELS) -> None:
-        """grey_channels: the raster's channels kept as bytes (`BevConfig.grey_channels`); the rest are bit-packed."""
+    def __init__(self, teacher: torch.nn.Module | None) -> None:
         self.teacher = teacher
-        self.grey = [CHANNELS.index(name) for name in grey_channels]
-        self.binary = [i for i in range(len(CHANNELS)) if i not in self.grey]
         self.shards: dict[Path, dict[str, np.ndarray]] = {}
         self.bev_shape: tuple[int, ...] | None = None
 
@@ -155,8 +154,8 @@ class StudentFrames:
                     self.bev_shape = bev.shape[1:]
                 if bev.shape[1:] != self.bev_shape or bev.shape[1] != len(CHANNELS):
                     raise UserError(f"{path}: raster of shape {bev.shape[1:]}, the other shards' is {self.bev_shape}")
-                frames["bev_bits"] = np.packbits(bev[:, self.binary] > 0, axis=1)
-                frames["bev_grey"] = bev[:, self.grey]
+                frames["bev_bits"] = np.packbits(bev[:, BINARY] > 0, axis=1)
+                frames["bev_grey"] = bev[:, GREY]
                 frames["agents_now"] = shard["agents"][:, :, -1:]
                 if self.teacher is not None:
                     frames |= self._teacher_outputs({key: shard[key] for key in TEACHER_INPUTS})
@@ -186,9 +185,9 @@ class StudentFrames:
         for start in range(0, n, batch_size):
             rows = np.sort(order[start : start + batch_size])
             bev = np.empty((len(rows), channels, height, width), np.uint8)
-            bits = np.unpackbits(frames["bev_bits"][rows], axis=1, count=len(self.binary))
-            bev[:, self.binary] = bits * np.uint8(255)
-            bev[:, self.grey] = frames["bev_grey"][rows]
+            bits = np.unpackbits(frames["bev_bits"][rows], axis=1, count=len(BINARY))
+            bev[:, BINARY] = bits * np.uint8(255)
+            bev[:, GREY] = frames["bev_grey"][rows]
             batch = {key: torch.from_numpy(value[rows]) for key, value in frames.items() if not key.startswith("bev")}
             batch["agents"] = batch.pop("agents_now")
             batch["bev"] = torch.from_numpy(bev)

@@ -61,10 +61,9 @@ class RasterConfig:
     size: PositiveInt = 96
     resolution: PositiveFloat = 0.75
     ego_offset: float = 0.27
-    antialiased: bool = False  # the map's shapes with sub-pixel precision (BevConfig.antialiased)
 
     def bev_config(self) -> BevConfig:
-        return BevConfig(self.size, self.resolution, self.ego_offset, antialiased=self.antialiased)
+        return BevConfig(self.size, self.resolution, self.ego_offset)
 
 
 class CollectionRound(Recipe):
@@ -255,7 +254,7 @@ def train_student(config_path: Path, out: Path | None = None) -> None:
             f"{config_path}: field 'teacher': not a teacher with the 'model.planner' section's architecture"
         )
     trainer = Trainer(recipe, teacher.planner.anchors)
-    frames = StudentFrames(teacher if recipe.distill.uses_teacher else None, bev.grey_channels)
+    frames = StudentFrames(teacher if recipe.distill.uses_teacher else None)
     metadata = {  # every file adds "model": the student's config as of that round (the ego memory may switch)
         "kind": "student",
         "bev": asdict(bev),

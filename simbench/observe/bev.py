@@ -5,9 +5,7 @@ The ego looks up the image (+x of the ego frame is up, +y is left).  Static laye
 episode into a north-up map image and cut out with one affine warp per frame; moving
 things are drawn per frame.  Every channel is 0 / 255 except two grey-value ones:
 ``speed_limit`` (the lane's limit, 255 = SPEED_LIMIT_SCALE m/s) and ``lane_direction``
-(the lane's travel direction relative to the ego's heading, see `heading_code`), and, with
-``BevConfig.antialiased``, the three shape layers of the map (drivable, centrelines, route),
-whose edge pixels then hold the share of the pixel the shape covers.
+(the lane's travel direction relative to the ego's heading, see `heading_code`).
 """
 
 from __future__ import annotations
@@ -34,10 +32,8 @@ CHANNELS = (
     "speed_limit",
     "lane_direction",
 )
-SHAPE_LAYERS = ("drivable", "centerlines", "route")  # map layers that are shapes (anti-aliased if asked)
-CODED_LAYERS = ("speed_limit", "lane_direction")  # map layers whose values are codes: never interpolated
-GREY_CHANNELS = CODED_LAYERS  # the channels whose values are not just 0 / 255 (plus SHAPE_LAYERS if anti-aliased)
-SUPERSAMPLING = 4  # an anti-aliased map's shapes are drawn at 4 x 4 points per pixel, then averaged
+MAP_LAYERS = ("drivable", "centerlines", "route", "speed_limit", "lane_direction")  # drawn in the map image
+GREY_CHANNELS = ("speed_limit", "lane_direction")  # the channels whose values are not just 0 / 255
 SPEED_LIMIT_SCALE = 40.0  # m/s drawn as 255
 
 
@@ -53,8 +49,8 @@ def _decode_heading(code: np.ndarray) -> np.ndarray:
 
 
 _CODED_HEADINGS = _decode_heading(np.arange(1, 256))  # the north-up heading of each map code 1..255
-_MAP_CHANNELS = [CHANNELS.index(name) for name in SHAPE_LAYERS + CODED_LAYERS]  # where each map-image layer goes
-_DIRECTION = CHANNELS.index("lane_direction")
+_MAP_CHANNELS = [CHANNELS.index(name) for name in MAP_LAYERS]  # where each map-image layer goes
+_DIRECTION = CHANNELS.index("lane_direction"), MAP_LAYERS.index("lane_direction")  # raster channel, map layer
 
 
 @dataclass(frozen=True)
@@ -63,10 +59,6 @@ class BevConfig:
     resolution: float = 0.5  # metres per pixel
     ego_offset: float = 0.0  # fraction of the image height the ego sits below the centre
     history_stride_s: float = 0.5  # spacing of the past agent / ego frames
-    # Draw the map's shapes with sub-pixel precision (coverage as grey levels) and cut them out bilinearly. At
-    # 0.75 m per pixel a nearest-pixel raster cannot show the ego 0.5 m off its lane's centre, which is what
-    # the roundabout's outer lane leaves it (docs/student-results.md).
-    antialiased: bool = False
 
     @property
     def metres_ahead(self) -> float:
@@ -76,15 +68,9 @@ class BevConfig:
     def metres_behind(self) -> float:
         return self.size * self.resolution - self.metres_ahead
 
-    @property
-    def grey_channels(self) -> tuple[str, ...]:
-        """The channels whose values are not just 0 / 255 in this raster."""
-        return GREY_CHANNELS + (SHAPE_LAYERS if self.antialiased else ())
-
 
 class _MapImage:
-    """North-up raster of the static layers of one LaneMap at the BEV resolution: the shapes (drawn at
-    SUPERSAMPLING times the resolution and averaged down when anti-aliased) and the coded layers."""
+    """North-up raster of the static layers of one LaneMap at the BEV resolution."""
 
     def __init__(self, world: World, config: BevConfig) -> None:
         lanes = world.lanes
@@ -94,9 +80,7 @@ class _MapImage:
         self.x0, self.y0 = all_points.min(axis=0) - margin
         x1, self.y1 = all_points.max(axis=0) + margin
         width, height = int(np.ceil((x1 - self.x0) / res)), int(np.ceil((self.y1 - self.y0) / res))
-        scale = SUPERSAMPLING if config.antialiased else 1
-        shapes = {name: np.zeros((height * scale, width * scale), dtype=np.uint8) for name in SHAPE_LAYERS}
-        coded = {name: np.zeros((height, width), dtype=np.uint8) for name in CODED_LAYERS}
+        layers = {name: np.zeros((height, width), dtype=np.uint8) for name in MAP_LAYERS}
         # Per lane: its rectangles and vertex discs, filled with 255 (drivable), its speed limit and, per
         # segment, its heading (north-up, decoded and turned into the ego's frame at every frame).
         limits = np.clip(np.round(lanes.speed_limits / SPEED_LIMIT_SCALE * 255), 1, 255).astype(int)
@@ -106,32 +90,22 @@ class _MapImage:
         ):
             normal = np.array([-direction[1], direction[0]]) * 0.5 * lanes.widths[lane]
             end = start + direction * length
-            quad = np.array([start + normal, end + normal, end - normal, start - normal])
-            cv2.fillPoly(shapes["drivable"], [self._pixels(quad, scale)], 255)
-            cv2.fillPoly(coded["speed_limit"], [self._pixels(quad)], int(limits[lane]))
-            cv2.fillPoly(coded["lane_direction"], [self._pixels(quad)], int(headings[segment]))
+            quad = [self._pixels(np.array([start + normal, end + normal, end - normal, start - normal]))]
+            cv2.fillPoly(layers["drivable"], quad, 255)
+            cv2.fillPoly(layers["speed_limit"], quad, int(limits[lane]))
+            cv2.fillPoly(layers["lane_direction"], quad, int(headings[segment]))
         for vertex, lane in zip(lanes.vertices, lanes.vertex_lane):
-            centre = tuple(int(v) for v in self._pixels(vertex[None], scale)[0])
-            cv2.circle(shapes["drivable"], centre, int(round(0.5 * lanes.widths[lane] / res * scale)), 255, -1)
-        centerlines = [self._pixels(line, scale) for line in lanes.centerlines]
-        cv2.polylines(shapes["centerlines"], centerlines, False, 255, scale)
+            centre = tuple(int(v) for v in self._pixels(vertex[None])[0])
+            cv2.circle(layers["drivable"], centre, int(round(0.5 * lanes.widths[lane] / res)), 255, -1)
+        cv2.polylines(layers["centerlines"], [self._pixels(line) for line in lanes.centerlines], False, 255, 1)
         route_width = max(1, int(round(2.0 / res)))
-        cv2.polylines(shapes["route"], [self._pixels(world.route.centerline, scale)], False, 255, route_width * scale)
-        shape_image = np.stack([shapes[name] for name in SHAPE_LAYERS], axis=-1)
-        coded_image = np.stack([coded[name] for name in CODED_LAYERS], axis=-1)
-        if config.antialiased:
-            # Each pixel the mean of its scale x scale points: the share of it the shapes cover. The coded
-            # layers get a third, empty layer: cv2 warps 3-channel images about ten times faster than 2 or 5.
-            self.shapes = cv2.resize(shape_image, (width, height), interpolation=cv2.INTER_AREA)
-            self.coded = np.concatenate([coded_image, np.zeros_like(coded_image[..., :1])], axis=-1)
-        else:  # one 5-layer image, cut out with one nearest-pixel warp: what every earlier raster was drawn with
-            self.image = np.concatenate([shape_image, coded_image], axis=-1)
+        cv2.polylines(layers["route"], [self._pixels(world.route.centerline)], False, 255, route_width)
+        self.image = np.stack([layers[name] for name in MAP_LAYERS], axis=-1)
 
-    def _pixels(self, points: np.ndarray, scale: int = 1) -> np.ndarray:
-        """World metres -> integer pixel coordinates of the map image drawn at `scale` points per pixel."""
+    def _pixels(self, points: np.ndarray) -> np.ndarray:
         u = (points[..., 0] - self.x0) / self.resolution
         v = (self.y1 - points[..., 1]) / self.resolution
-        return np.round(np.stack([u, v], axis=-1) * scale + (scale - 1) / 2).astype(np.int32)
+        return np.round(np.stack([u, v], axis=-1)).astype(np.int32)
 
 
 class BevRenderer:
@@ -197,19 +171,12 @@ class BevRenderer:
         u0 = self.centre[0] + (s * dx - c * dy) / res
         v0 = self.centre[1] - (c * dx + s * dy) / res
         affine = np.array([[s, c, u0], [-c, s, v0]])
-        size = (cfg.size, cfg.size)
-        if cfg.antialiased:  # the shapes interpolated, so that sub-pixel positions survive the cut
-            shapes = cv2.warpAffine(m.shapes, affine, size, flags=cv2.INTER_LINEAR)
-            raster[_MAP_CHANNELS[: len(SHAPE_LAYERS)]] = shapes.transpose(2, 0, 1)
-            crop = cv2.warpAffine(m.coded, affine, size, flags=cv2.INTER_NEAREST)
-            raster[_MAP_CHANNELS[len(SHAPE_LAYERS) :]] = crop.transpose(2, 0, 1)[: len(CODED_LAYERS)]
-        else:
-            crop = cv2.warpAffine(m.image, affine, size, flags=cv2.INTER_NEAREST)
-            raster[_MAP_CHANNELS] = crop.transpose(2, 0, 1)
+        crop = cv2.warpAffine(m.image, affine, (cfg.size, cfg.size), flags=cv2.INTER_NEAREST)
+        raster[_MAP_CHANNELS] = crop.transpose(2, 0, 1)
         # The map stores north-up headings; turn them into the ego's frame with one 256-entry lookup table.
         lut = np.zeros(256, np.uint8)
         lut[1:] = heading_code(_CODED_HEADINGS - ego.heading)
-        raster[_DIRECTION] = cv2.LUT(raster[_DIRECTION], lut)
+        raster[_DIRECTION[0]] = cv2.LUT(crop[..., _DIRECTION[1]], lut)
 
     def _box_pixels(self, corners: np.ndarray, ego) -> np.ndarray:
         """[N, 4, 2] world corners -> [N, 4, 2] int32 pixel corners of the current ego frame."""
