@@ -115,10 +115,22 @@ def test_a_bad_extends_names_the_file(tmp_path, text, words):
         read_recipe(tmp_path / "a.yaml")
 
 
-def test_the_second_training_seed_differs_from_its_recipe_only_in_seed_and_paths():
-    base, seed1 = read_recipe(CONFIGS / "student-round16.yaml"), read_recipe(CONFIGS / "student-round16-seed1.yaml")
+@pytest.mark.parametrize("recipe", ["student", "student-il", "student-round16", "student-il-round16"])
+def test_the_second_training_seed_differs_from_its_recipe_only_in_seed_and_paths(recipe):
+    base, seed1 = read_recipe(CONFIGS / f"{recipe}.yaml"), read_recipe(CONFIGS / f"{recipe}-seed1.yaml")
     differing = {key for key in base.keys() | seed1.keys() if base.get(key) != seed1.get(key)}
     assert differing == {"seed", "output", "run_dir"}
+
+
+@pytest.mark.parametrize("suffix", ["", "-round16"])
+def test_the_imitation_arm_shares_its_students_schedule_raster_vocabulary_and_trajectory_loss(suffix):
+    student = read_recipe(CONFIGS / f"student{suffix}.yaml")
+    imitation = read_recipe(CONFIGS / f"student-il{suffix}.yaml")
+    for key in ("teacher", "expert", "scenarios", "seed", "batch_size", "bev", "rounds", "validation_share"):
+        assert imitation[key] == student[key], key
+    assert imitation["loss"].get("axis_weights") == student["loss"].get("axis_weights")
+    assert imitation["distill"]["kd_weight"] == 0 and imitation["loss"]["rl_weight"] == 0
+    assert not imitation["model"]["generative"] and student["model"]["generative"]
 
 
 def test_the_shipped_student_differs_from_the_round16_recipe_in_teacher_and_lateral_weights():
